@@ -1,0 +1,43 @@
+"""fdi: fault diagnosis and accommodation of force-sensor faults on robot manipulators."""
+
+from __future__ import annotations
+
+from .config import Config, load_config
+from .controller import (
+    ControlOutput,
+    ImpedanceController,
+    ImpedanceFilter,
+    QuadraticPotential,
+    SaturatingPotential,
+)
+from .errors import ConfigError, FdiError, ModelError
+from .observer import Estimate, FaultObserver
+from .plant import Plant
+from .robot import Robot, Terms, load_robot
+from .sim import SCENARIOS, RunResult, SimulationError, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "SCENARIOS",
+    "Config",
+    "ConfigError",
+    "ControlOutput",
+    "Estimate",
+    "FaultObserver",
+    "FdiError",
+    "ImpedanceController",
+    "ImpedanceFilter",
+    "ModelError",
+    "Plant",
+    "QuadraticPotential",
+    "Robot",
+    "RunResult",
+    "SaturatingPotential",
+    "SimulationError",
+    "Terms",
+    "__version__",
+    "load_config",
+    "load_robot",
+    "simulate",
+]

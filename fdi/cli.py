@@ -1,0 +1,125 @@
+"""``fdi-sim``: the paper's experiment from a config file. Exit codes: 0 success, 1 runtime
+failure, 2 bad config or arguments, 130 interrupted (what finished is kept)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .config import Config, load_config
+from .errors import ConfigError, FdiError, ModelError
+from .results import write_csv, write_json, write_npz
+from .sim import SCENARIOS, RunResult, simulate
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="fdi-sim",
+        description="Run the seed paper's experiment: healthy, faulty, then faulty and "
+        "accommodated. Writes summary.json, time series (.npz, .csv) and figures.",
+    )
+    p.add_argument("--robot", required=True, metavar="CONFIG", help="experiment YAML file")
+    p.add_argument("--out", metavar="DIR", help="output folder (default runs/<config name>)")
+    p.add_argument("--scenario", choices=(*SCENARIOS, "all"), default="all")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key with a YAML value, e.g. --set observer.gamma=[1.0e4,1.0e4]",
+    )
+    p.add_argument("--ideal", action="store_true", help="plant = nominal model, no noise")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--version", action="version", version=f"fdi {__version__}")
+    return p
+
+
+def _row(r: RunResult) -> str:
+    s = r.summary
+
+    def num(key: str, scale: float = 1.0, fmt: str = "{:.2f}") -> str:
+        v = s.get(key)
+        return "-" if v is None else fmt.format(v * scale)
+
+    w = s.get("fault_estimate_final") or []
+    return (
+        f"{r.name:<13} {('yes' if s['detected'] else 'no'):<9} {num('detection_delay', 1e3):>10}"
+        f" {s['false_alarms']:>6} {'[' + ', '.join(f'{x:.2f}' for x in w) + ']':>18}"
+        f" {num('identification_error_final'):>9} {num('impedance_error_rms_after_fault', 1e3):>10}"
+        f" {num('impedance_error_final', 1e3):>9} {num('realtime_factor', 1.0, '{:.1f}'):>6}"
+    )
+
+
+HEADER = (
+    f"{'scenario':<13} {'detected':<9} {'delay[ms]':>10} {'FA':>6} {'w final [N]':>18}"
+    f" {'id.err[N]':>9} {'xi rms[mm]':>10} {'xi end[mm]':>9} {'RTF':>6}"
+)
+
+
+def run(cfg: Config, args: argparse.Namespace) -> int:
+    out = Path(args.out or cfg.out_dir or Path("runs") / cfg.name)
+    names = SCENARIOS if args.scenario == "all" else (args.scenario,)
+    robot = cfg.robot.build()
+    summary: dict[str, Any] = {
+        "config": cfg.path,
+        "robot": {
+            "name": robot.name,
+            "nq": robot.nq,
+            "nv": robot.nv,
+            "m": robot.m,
+            "ee_frame": robot.ee_frame,
+            "task": robot.task,
+        },  # fmt: skip
+        "fdi_version": __version__,
+        "ideal": bool(args.ideal),
+        "overrides": list(args.set),
+        "scenarios": {},
+    }
+    results: dict[str, RunResult] = {}
+    print(HEADER)
+    for name in names:
+        r = simulate(cfg, name, ideal=args.ideal, robot=robot)
+        results[name] = r
+        write_npz(out / f"{name}.npz", r.series)
+        write_csv(out / f"{name}.csv", r.series)
+        summary["scenarios"][name] = r.summary
+        write_json(out / "summary.json", summary)
+        print(_row(r), flush=True)
+        if not r.completed:
+            print(f"fdi-sim: interrupted during {name!r}; kept what finished in {out}",
+                  file=sys.stderr)  # fmt: skip
+            return 130
+    if cfg.plots and not args.no_plots:
+        from .plots import save_figures  # matplotlib only when figures are wanted
+
+        save_figures(results, out)
+    print(f"results in {out}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        cfg = load_config(args.robot, args.set)
+    except (ConfigError, ModelError) as exc:
+        print(f"fdi-sim: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        return run(cfg, args)
+    except KeyboardInterrupt:
+        print("fdi-sim: interrupted; finished scenarios are kept", file=sys.stderr)
+        return 130
+    except FdiError as exc:
+        print(f"fdi-sim: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

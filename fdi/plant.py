@@ -1,0 +1,129 @@
+"""The true arm that the controller and observer do not know exactly.
+
+It is the nominal URDF with, on top: Coulomb friction that opposes motion (the paper's
+uncertainty, Section 5.1, with the physical sign), an optional uniform mass/inertia scaling
+(a parameter error), and the interaction force. It is integrated with RK4 substeps inside
+each control period, the torque held (zero-order hold), configurations advanced with
+pin.integrate so that continuous joints stay on their manifold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .config import PlantConfig
+from .robot import Robot
+
+__all__ = ["Plant"]
+
+ForceFn = Callable[[float, np.ndarray, np.ndarray], np.ndarray]  # (t, p, dp) -> f_ext (m,)
+
+
+class Plant:
+    """Integrates M q'' + C v + g + F v + tau_c(v) = tau - J^T f_ext.
+
+    tau_c(v) = (m + d s) s with s = tanh(v / v_c), m and d the mean and half difference of
+    the positive- and negative-velocity magnitudes: sign(v) regularised over v_c [rad/s]
+    (plant.coulomb.velocity) so that RK4 sees a Lipschitz right-hand side, tending to
+    +f_pos for v >> v_c and -f_neg for v << -v_c. ideal=True drops it and the mass error.
+    Set ``time_only_force = False`` when the force depends on p or dp (the hand model).
+    """
+
+    def __init__(self, robot: Robot, cfg: PlantConfig, ideal: bool = False) -> None:
+        self.cfg = cfg
+        self.ideal = ideal
+        scale = 1.0 if ideal else cfg.mass_scale
+        self.robot = robot if scale == 1.0 else robot.with_mass_scale(scale)
+        fpos = np.zeros(robot.nv) if ideal else np.asarray(cfg.coulomb_positive, dtype=float)
+        fneg = np.zeros(robot.nv) if ideal else np.asarray(cfg.coulomb_negative, dtype=float)
+        # f_C(v) sign(v) with f_C = fpos for v > 0 and fneg for v < 0, written with one tanh:
+        # (mean + half_diff s) s, s = tanh(v / v_c), tends to +fpos and -fneg away from 0.
+        self._mean = 0.5 * (fpos + fneg)
+        self._half_diff = 0.5 * (fpos - fneg)
+        self._coulomb = bool(fpos.any() or fneg.any())
+        self._inv_vc = 1.0 / cfg.coulomb_velocity
+        self.time_only_force = True  # set by the caller for state-dependent forces
+
+    def coulomb(self, v: np.ndarray) -> np.ndarray:
+        """Coulomb friction torque (n,) [N m]; it opposes v and enters on the left of Eq. (1)."""
+        if not self._coulomb:
+            return np.zeros_like(v)
+        s = np.tanh(v * self._inv_vc)
+        return (self._mean + self._half_diff * s) * s
+
+    def friction(self, v: np.ndarray) -> np.ndarray:
+        """Viscous plus Coulomb friction torque (n,) [N m]."""
+        if not self._coulomb:
+            return self.robot.damping * v
+        s = np.tanh(v * self._inv_vc)
+        return (self._mean + self._half_diff * s) * s + self.robot.damping * v
+
+    def acceleration(
+        self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force: ForceFn
+    ) -> np.ndarray:
+        """Joint acceleration (n,) at (t, q, v) under the torque tau and the force f_ext."""
+        r = self.robot
+        p, J = r.kinematics(q)
+        f = force(t, p, J @ v)
+        total = tau - J.T @ f
+        total -= self.friction(v)
+        return r.forward_dynamics(q, v, total)
+
+    def step(
+        self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, force: ForceFn
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance (q, v) from t over one control period dt [s] with tau held (RK4)."""
+        r = self.robot
+        h = dt / self.cfg.substeps
+        h2, h6 = 0.5 * h, h / 6.0
+        integrate = r.integrate
+        if self.time_only_force:
+            # the force depends on t alone: evaluate it once per distinct stage time
+            acc = self._acceleration_given_force
+            zero = r.zero_task
+            for i in range(self.cfg.substeps):
+                ti = t + i * h
+                f_mid = force(ti + h2, zero, zero)
+                a1 = acc(q, v, tau, force(ti, zero, zero))
+                v2 = v + h2 * a1
+                a2 = acc(integrate(q, v, h2), v2, tau, f_mid)
+                v3 = v + h2 * a2
+                a3 = acc(integrate(q, v2, h2), v3, tau, f_mid)
+                v4 = v + h * a3
+                a4 = acc(integrate(q, v3, h), v4, tau, force(ti + h, zero, zero))
+                q, v = self._combine(q, v, v2, v3, v4, a1, a2, a3, a4, h6)
+            return q, v
+        accs = self.acceleration
+        for i in range(self.cfg.substeps):
+            ti = t + i * h
+            a1 = accs(ti, q, v, tau, force)
+            v2 = v + h2 * a1
+            a2 = accs(ti + h2, integrate(q, v, h2), v2, tau, force)
+            v3 = v + h2 * a2
+            a3 = accs(ti + h2, integrate(q, v2, h2), v3, tau, force)
+            v4 = v + h * a3
+            a4 = accs(ti + h, integrate(q, v3, h), v4, tau, force)
+            q, v = self._combine(q, v, v2, v3, v4, a1, a2, a3, a4, h6)
+        return q, v
+
+    def _acceleration_given_force(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, f: np.ndarray
+    ) -> np.ndarray:
+        r = self.robot
+        total = tau - r.jacobian(q).T @ f
+        total -= self.friction(v)
+        return r.forward_dynamics(q, v, total)
+
+    def _combine(self, q, v, v2, v3, v4, a1, a2, a3, a4, h6):  # type: ignore[no-untyped-def]
+        """The RK4 update, in place on the stage buffers it owns."""
+        v2 += v3
+        v2 *= 2.0
+        v2 += v
+        v2 += v4
+        a2 += a3
+        a2 *= 2.0
+        a2 += a1
+        a2 += a4
+        return self.robot.integrate(q, v2, h6), v + h6 * a2

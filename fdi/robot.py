@@ -1,0 +1,342 @@
+"""The model layer: M, C, g, F and the task kinematics of any URDF arm, through Pinocchio.
+
+Everything is expressed in the world-aligned frame of the end effector
+(``pin.LOCAL_WORLD_ALIGNED``): the origin moves with the end effector, the axes stay those
+of the world. The rows kept are those named by the task string (``"xy"``, ``"xyz"``, ...).
+Conventions are in docs/model.md.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import sys
+import tempfile
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ModelError
+from .robot_data import arm_entry, robot_data_dir
+
+__all__ = ["Robot", "Terms", "load_robot", "parse_task"]
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_LINEAR = {"x": 0, "y": 1, "z": 2}
+_TASK_RE = re.compile(r"^(x?y?z?)(r?p?y?)$")
+
+
+class Terms(NamedTuple):
+    """Every model term of one control step, evaluated once at the state (q, v).
+
+    The arrays belong to the caller: they are not overwritten by the next call.
+    """
+
+    M: np.ndarray  # (nv, nv) joint-space inertia
+    Minv: np.ndarray  # (nv, nv) its inverse
+    nle: np.ndarray  # (nv,) C(q, v) v + g(q) [N m or N]
+    friction: np.ndarray  # (nv,) viscous friction F v [N m or N]
+    bias: np.ndarray  # (nv,) nle + F v: every velocity and gravity term of Eq. (1)
+    p: np.ndarray  # (m,) end-effector position along the task axes [m]
+    J: np.ndarray  # (m, nv) task Jacobian, world-aligned
+    Jdot_v: np.ndarray  # (m,) dJ/dt v, the velocity-product acceleration [m/s^2]
+
+
+def parse_task(task: str) -> tuple[int, ...]:
+    """Rows of the 6-D world-aligned frame Jacobian selected by a task string.
+
+    Linear axes come first, from ``x``, ``y``, ``z`` in that order; orientation axes
+    (``r``, ``p``, ``y``, rows 3 to 5) may follow, as in ``"xyzrpy"``. Orientation axes are
+    reserved: the position-only task layer raises for them until orientation errors land.
+    """
+    match = _TASK_RE.match(task) if isinstance(task, str) else None
+    if not task or match is None:
+        raise ModelError(
+            f"task: got {task!r}, expected linear axes from 'xyz' in order (such as 'xy' or "
+            "'xyz'), optionally followed by orientation axes from 'rpy'"
+        )
+    linear, angular = match.groups()
+    if angular:
+        raise ModelError(
+            f"task: got {task!r}; orientation axes ({angular!r}) are not supported yet, "
+            "expected only linear axes from 'xyz'"
+        )
+    return tuple(_LINEAR[a] for a in linear)
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[list[str]]:
+    """Capture what C++ code writes to file descriptor 2 (urdfdom reports errors there)."""
+    out: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield out
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            out.append(tmp.read().decode(errors="replace").strip())
+
+
+def _build_urdf(path: Path) -> pin.Model:
+    if not path.is_file():
+        raise ModelError(f"URDF file not found: {str(path)!r}")
+    try:
+        with _captured_stderr() as err:
+            model = pin.buildModelFromUrdf(str(path))
+    except (ValueError, RuntimeError) as exc:
+        reason = err[0] if err and err[0] else str(exc)
+        raise ModelError(f"malformed URDF {str(path)!r}: {reason}") from None
+    return model
+
+
+class Robot:
+    """An arm with a chosen end-effector frame and task axes.
+
+    nq: size of a configuration; nv: size of a velocity (nq != nv for continuous joints);
+    m: task dimension. One ``pin.Data`` is kept per Robot, so a Robot is not thread-safe:
+    build one per thread.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        ee_frame: str,
+        task: str = "xyz",
+        viscous_friction: Sequence[float] | np.ndarray | None = None,
+        name: str = "",
+    ) -> None:
+        rows = parse_task(task)
+        if not model.existFrame(ee_frame):
+            # getFrameId would return nframes silently and the Jacobian call would segfault.
+            names = ", ".join(f.name for f in model.frames)
+            raise ModelError(f"ee_frame: no frame {ee_frame!r} in the model; frames are: {names}")
+        if len(rows) > model.nv:
+            raise ModelError(
+                f"task: {task!r} has m={len(rows)} axes but the arm has only nv={model.nv} "
+                "joints; a task may not be larger than nv"
+            )
+        if viscous_friction is None:
+            damping = np.array(model.damping, dtype=float)
+        else:
+            damping = np.broadcast_to(np.asarray(viscous_friction, dtype=float), (model.nv,))
+            damping = damping.copy()
+        if np.any(damping < 0) or not np.all(np.isfinite(damping)):
+            raise ModelError(f"viscous_friction: got {damping.tolist()}, expected finite >= 0")
+        self.model = model
+        self.data = model.createData()
+        self.name = name or model.name
+        self.ee_frame = ee_frame
+        self.task = task
+        self.frame_id = model.getFrameId(ee_frame)
+        self.rows = rows
+        self._rows = np.array(rows, dtype=int)  # fancy index: always returns a copy
+        self.damping = damping  # (nv,) diagonal of F [N m s/rad]
+        self._zero_v = np.zeros(model.nv)
+        # revolute and prismatic joints only: the configuration space is a vector space,
+        # where pin.integrate and pin.difference reduce to + and - (checked by the tests)
+        self.euclidean = all(
+            j.nq == 1
+            and j.nv == 1
+            and j.shortname().startswith(("JointModelR", "JointModelP"))
+            and "RUB" not in j.shortname()
+            for j in model.joints[1:]
+        )
+        self.zero_task = np.zeros(len(rows))  # (m,), read-only placeholder
+        self.zero_task.setflags(write=False)
+
+    nq = property(lambda self: self.model.nq, doc="size of a configuration")
+    nv = property(lambda self: self.model.nv, doc="size of a velocity")
+    m = property(lambda self: len(self.rows), doc="task dimension")
+
+    def __repr__(self) -> str:
+        return (
+            f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, m={self.m}, "
+            f"ee_frame={self.ee_frame!r}, task={self.task!r})"
+        )
+
+    # -- dynamics -------------------------------------------------------------------------
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q), (nv, nv), symmetric positive definite."""
+        return pin.crba(self.model, self.data, q).copy()
+
+    def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v), (nv, nv), Pinocchio's Christoffel form: Mdot - 2C is skew-symmetric."""
+        return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """g(q), (nv,) [N m]."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def viscous_friction(self, v: np.ndarray) -> np.ndarray:
+        """F v, (nv,) [N m]; F is diagonal."""
+        return self.damping * v
+
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Acceleration M^-1 (tau - C v - g), (nv,); tau includes every other torque."""
+        return pin.aba(self.model, self.data, q, v, tau).copy()  # aba returns data.ddq
+
+    # -- kinematics -----------------------------------------------------------------------
+    def ee_position(self, q: np.ndarray) -> np.ndarray:
+        """End-effector position along the task axes, (m,) [m]."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.frame_id].translation[self._rows]
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Task Jacobian dp/dq in the world-aligned frame, (m, nv)."""
+        J6 = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _LWA)
+        return J6[self._rows, :]
+
+    def jacobian_dot_v(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """dJ/dt v, (m,) [m/s^2]: the end-effector acceleration when the joint one is zero."""
+        pin.forwardKinematics(self.model, self.data, q, v, self._zero_v)
+        acc = pin.getFrameClassicalAcceleration(self.model, self.data, self.frame_id, _LWA)
+        return acc.vector[self._rows]
+
+    def kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position (m,) [m] and Jacobian (m, nv) together, from one forward pass."""
+        model, data, fid = self.model, self.data, self.frame_id
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacement(model, data, fid)
+        J = pin.getFrameJacobian(model, data, fid, _LWA)[self._rows, :]
+        return data.oMf[fid].translation[self._rows], J
+
+    def terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
+        """All the terms of one control step, each computed once."""
+        model, data, fid, rows = self.model, self.data, self.frame_id, self._rows
+        # one pass: M, nle, the joint Jacobians, placements and, from its RNEA sweep with
+        # zero acceleration, the bias accelerations that make Jdot v
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacement(model, data, fid)
+        jdv = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector[rows]
+        J = pin.getFrameJacobian(model, data, fid, _LWA)[rows, :]
+        p = data.oMf[fid].translation[rows]
+        M = data.M.copy()
+        nle = data.nle.copy()
+        Minv = pin.computeMinverse(model, data, q).copy()
+        friction = self.damping * v
+        return Terms(M, Minv, nle, friction, nle + friction, p, J, jdv)
+
+    # -- configurations -------------------------------------------------------------------
+    def integrate(self, q: np.ndarray, v: np.ndarray, dt: float = 1.0) -> np.ndarray:
+        """The configuration reached from q at velocity v after dt [s], on the joint manifold."""
+        if self.euclidean:
+            return q + v * dt
+        return pin.integrate(self.model, q, v * dt)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """The tangent vector (nv,) that leads from q0 to q1 in unit time."""
+        if self.euclidean:
+            return q1 - q0
+        return pin.difference(self.model, q0, q1)
+
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration, (nq,)."""
+        return pin.neutral(self.model)
+
+    def random_configuration(self, rng: np.random.Generator, margin: float = 0.0) -> np.ndarray:
+        """A configuration drawn with ``rng``, within joint limits shrunk by ``margin`` [rad].
+
+        Unbounded revolute joints (stored as cos/sin) draw an angle in [-pi, pi).
+        Joints with no usable limits draw from [-pi, pi).
+        """
+        q = self.neutral()
+        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        for joint in self.model.joints[1:]:
+            iq, nq = joint.idx_q, joint.nq
+            if nq == 2 and joint.nv == 1:
+                angle = rng.uniform(-np.pi, np.pi)
+                q[iq : iq + 2] = np.cos(angle), np.sin(angle)
+                continue
+            for k in range(iq, iq + nq):
+                a, b = lo[k], hi[k]
+                if not (np.isfinite(a) and np.isfinite(b) and b > a):
+                    a, b = -np.pi, np.pi
+                q[k] = rng.uniform(a + margin, b - margin) if b - a > 2 * margin else 0.5 * (a + b)
+        return q
+
+    def with_mass_scale(self, scale: float) -> Robot:
+        """A copy whose link masses and inertias are all multiplied by ``scale``."""
+        if not (np.isfinite(scale) and scale > 0):
+            raise ModelError(f"mass_scale: got {scale!r}, expected a finite number > 0")
+        model = self.model.copy()
+        for i in range(1, model.njoints):
+            inertia = model.inertias[i]
+            model.inertias[i] = pin.Inertia(
+                inertia.mass * scale, inertia.lever.copy(), inertia.inertia * scale
+            )
+        return Robot(model, self.ee_frame, self.task, self.damping, self.name)
+
+
+def _lock(model: pin.Model, locked_joints: Sequence[str]) -> pin.Model:
+    if not locked_joints:
+        return model
+    ids = []
+    for name in locked_joints:
+        if not model.existJointName(name):
+            names = ", ".join(model.names[1:])
+            raise ModelError(f"locked_joints: no joint {name!r} in the model; joints are: {names}")
+        ids.append(model.getJointId(name))
+    return pin.buildReducedModel(model, ids, pin.neutral(model))
+
+
+def load_robot(
+    source: str | os.PathLike[str],
+    *,
+    ee_frame: str | None = None,
+    task: str = "xyz",
+    locked_joints: Sequence[str] | None = None,
+    gravity: Sequence[float] | None = None,
+    viscous_friction: Sequence[float] | None = None,
+) -> Robot:
+    """Load an arm from a URDF path, an example-robot-data name or a YAML config.
+
+    source: ``robots/reyes_kelly.urdf``, ``"panda"``, or ``configs/reyes_kelly.yaml``
+        (a config's robot section supplies every other argument; keywords are then refused).
+    ee_frame: end-effector frame; default: the table's choice for example-robot-data arms,
+        else the last body frame of the URDF.
+    task: task axes, such as ``"xy"`` or ``"xyz"`` (see ``parse_task``).
+    locked_joints: joints fixed at their neutral value; default: the table's choice
+        (Panda's fingers) for example-robot-data arms, else none.
+    gravity: gravity vector in the world frame [m/s^2]; default (0, 0, -9.81).
+    viscous_friction: diagonal of F [N m s/rad], scalar or (nv,); default: URDF damping.
+    """
+    text = os.fspath(source)
+    if text.endswith((".yaml", ".yml")):
+        if ee_frame is not None or locked_joints is not None or gravity is not None:
+            raise ModelError("load_robot: a YAML source takes no other arguments")
+        from .config import load_config  # config imports this module
+
+        return load_config(text).robot.build()
+
+    entry = None
+    if text.endswith(".urdf") or os.sep in text or "/" in text:
+        model = _build_urdf(Path(text))
+        name = Path(text).stem
+    else:
+        entry = arm_entry(text)
+        model = _build_urdf(robot_data_dir() / entry.urdf)
+        name = text
+    if locked_joints is None:
+        locked_joints = entry.locked_joints if entry else ()
+    model = _lock(model, locked_joints)
+    if gravity is not None:
+        g = np.asarray(gravity, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ModelError(f"gravity: got {gravity!r}, expected 3 finite numbers [m/s^2]")
+        model.gravity.linear = g
+    if ee_frame is None:
+        if entry is not None:
+            ee_frame = entry.ee_frame
+        else:
+            bodies = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+            ee_frame = bodies[-1]
+    return Robot(model, ee_frame, task, viscous_friction, name)

@@ -1,0 +1,216 @@
+"""The paper's experiment (Section 5): one closed-loop run per scenario.
+
+Scenarios: 'healthy' (no fault), 'fault' (the sensor fault, no accommodation) and
+'accommodated' (the fault, with w subtracted from the measured force, Section 4.3). The
+observer runs in all three. Each control period: the nominal model terms are computed once
+at the measured state; the observer takes that state with the torque and force of the
+period that just ended; the controller computes the torque; the plant integrates.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .config import Config
+from .controller import ImpedanceController, ImpedanceFilter
+from .errors import FdiError
+from .faults import SensorFault
+from .interaction import Interaction
+from .observer import FaultObserver
+from .plant import Plant
+from .robot import Robot
+from .trajectory import Trajectory
+
+__all__ = ["SCENARIOS", "RunResult", "SimulationError", "simulate", "summarize"]
+
+SCENARIOS = ("healthy", "fault", "accommodated")
+
+
+class SimulationError(FdiError, RuntimeError):
+    """The closed loop produced a non-finite state."""
+
+
+@dataclass
+class RunResult:
+    """One scenario. series: time series by name, first axis time; summary: metrics;
+    completed: False when the run was interrupted (the series then end early)."""
+
+    name: str
+    series: dict[str, np.ndarray]
+    summary: dict[str, Any] = field(default_factory=dict)
+    completed: bool = True
+
+
+def _buffers(steps: int, robot: Robot) -> dict[str, np.ndarray]:
+    n, m, nq = robot.nv, robot.m, robot.nq
+    shapes = {
+        "t": (), "q": (nq,), "v": (n,), "tau": (n,), "p": (m,), "p_d": (m,),
+        "f_true": (m,), "f_measured": (m,), "fault_true": (m,), "w": (m,),
+        "residual": (), "threshold": (), "dead_zone": (), "xi": (m,), "xi_true": (m,),
+    }  # fmt: skip
+    out = {k: np.full((steps, *s), np.nan) for k, s in shapes.items()}
+    for k in ("alarm", "exceed", "adapting", "singular", "accommodating"):
+        out[k] = np.zeros(steps, dtype=bool)
+    return out
+
+
+def simulate(
+    cfg: Config,
+    scenario: str,
+    *,
+    ideal: bool = False,
+    robot: Robot | None = None,
+) -> RunResult:
+    """Run one scenario of ``cfg``; ``ideal`` makes the plant the nominal model, noise-free.
+
+    A KeyboardInterrupt ends the run early and returns what was recorded, with
+    ``completed=False``.
+    """
+    if scenario not in SCENARIOS:
+        raise FdiError(f"scenario: got {scenario!r}, expected one of {', '.join(SCENARIOS)}")
+    faulty = scenario != "healthy"
+    accommodate = scenario == "accommodated"
+    robot = robot or cfg.robot.build()
+    sim = cfg.simulation
+    dt = sim.dt
+    steps = round(sim.horizon / dt) + 1
+    rng = np.random.default_rng(sim.seed)
+    plant = Plant(robot, cfg.plant, ideal=ideal)
+    noise_std = np.zeros(robot.m) if ideal else np.asarray(cfg.plant.force_noise_std)
+    noisy = bool(noise_std.any())
+
+    q, v = sim.q0.copy(), sim.v0.copy()
+    p0 = robot.ee_position(q)
+    traj = Trajectory(cfg.trajectory, p0)
+    human = Interaction(cfg.interaction, p0)
+    plant.time_only_force = not human.depends_on_state
+    fault = SensorFault(cfg.fault, rng, dt)
+    ctrl = ImpedanceController(robot, cfg.controller, dt, posture=sim.q0)
+    observer = FaultObserver(robot, cfg.observer, dt)
+    true_filter = ImpedanceFilter(cfg.controller.Md, cfg.controller.Bd, cfg.controller.Kd, dt)
+    always = cfg.accommodation.activation == "always"
+    correct_ff = cfg.accommodation.correct_feedforward
+
+    rec = _buffers(steps, robot)
+    prev_tau: np.ndarray | None = None
+    prev_f: np.ndarray | None = None
+    done = 0
+    start = time.perf_counter()
+    try:
+        for k in range(steps):
+            t = k * dt
+            T = robot.terms(q, v)
+            est = observer.update(q, v, prev_tau, prev_f, T)
+            ref = traj(t)
+            f_true = human(t, T.p, T.J @ v)
+            f_sensor = f_true + noise_std * rng.standard_normal(robot.m) if noisy else f_true
+            f_meas = fault(t, f_sensor) if faulty else f_sensor
+            on = accommodate and (always or est.alarm)
+            f_corr = f_meas - est.w if on else f_meas
+            out = ctrl.step(q, v, T, ref, f_corr, f_corr if correct_ff else f_meas)
+            xi_true = ref.p - T.p - true_filter.p
+            true_filter.step(f_true)
+
+            rec["t"][k] = t
+            rec["q"][k], rec["v"][k], rec["tau"][k] = q, v, out.tau
+            rec["p"][k], rec["p_d"][k] = T.p, ref.p
+            rec["f_true"][k], rec["f_measured"][k] = f_true, f_meas
+            rec["fault_true"][k] = f_meas - f_sensor
+            rec["w"][k] = est.w
+            rec["residual"][k], rec["threshold"][k] = est.residual, est.threshold
+            rec["dead_zone"][k] = est.dead_zone
+            rec["alarm"][k], rec["adapting"][k] = est.alarm, est.adapting
+            rec["exceed"][k] = est.residual > est.threshold
+            rec["xi"][k], rec["xi_true"][k] = out.xi, xi_true
+            rec["singular"][k], rec["accommodating"][k] = out.singular, on
+            done = k + 1
+            if k + 1 == steps:
+                break
+            q, v = plant.step(t, q, v, out.tau, dt, human)
+            if not math.isfinite(q @ q + v @ v):  # one dot each: NaN and inf propagate
+                raise SimulationError(
+                    f"{scenario}: the state became non-finite at t = {t + dt:.4f} s "
+                    f"(|tau| max {np.abs(out.tau).max():.3g} N m); lower the gains or dt"
+                )
+            prev_tau, prev_f = out.tau, f_meas
+    except KeyboardInterrupt:
+        pass
+    wall = time.perf_counter() - start
+    series = {k: a[:done] for k, a in rec.items()}
+    result = RunResult(scenario, series, completed=done == steps)
+    result.summary = summarize(
+        cfg, scenario, series, wall, robot, observer.detection_time, observer.isolated
+    )
+    result.summary["completed"] = result.completed
+    return result
+
+
+def _axis_names(robot: Robot) -> list[str]:
+    return ["xyz"[r] for r in robot.rows]
+
+
+def summarize(
+    cfg: Config,
+    scenario: str,
+    s: dict[str, np.ndarray],
+    wall: float,
+    robot: Robot,
+    detection_time: float | None,
+    isolated: np.ndarray,
+) -> dict[str, Any]:
+    """The metrics of summary.json for one run (see docs/paper.md for each definition)."""
+    t = s["t"]
+    faulty = scenario != "healthy"
+    onset = cfg.fault.onset
+    before = t < onset if faulty else np.ones_like(t, dtype=bool)
+    after = t >= onset
+    armed = t >= cfg.observer.detection_start
+    exceed = s["exceed"] & armed
+    rising = exceed & ~np.concatenate(([False], exceed[:-1]))
+    xi_norm = np.linalg.norm(s["xi_true"], axis=1) if len(t) else np.zeros(0)
+    w_norm = np.linalg.norm(s["w"], axis=1) if len(t) else np.zeros(0)
+    detected = detection_time is not None and (not faulty or detection_time >= onset)
+    names = _axis_names(robot)
+    final = {}
+    if len(t):
+        fault_final = s["fault_true"][-1]
+        w_final = s["w"][-1]
+        final = {
+            "fault_true_final": fault_final.tolist(),
+            "fault_estimate_final": w_final.tolist(),
+            "identification_error_final": float(np.linalg.norm(fault_final - w_final)),
+            "impedance_error_final": float(xi_norm[-1]),
+        }
+    settle = None
+    if faulty and len(t) and cfg.fault.kind == "bias":
+        err = np.abs(s["w"] - s["fault_true"]) <= 0.02 * np.abs(cfg.fault.value)
+        ok = np.all(err, axis=1) & after
+        bad = np.flatnonzero(~ok & after)
+        if ok[-1]:
+            settle = float(t[bad[-1] + 1]) if bad.size else float(t[after][0])
+    ratio = s["residual"][before] / np.maximum(s["threshold"][before], 1e-300)
+    return {
+        "fault_onset": onset if faulty else None,
+        "fault_kind": cfg.fault.kind if faulty else None,
+        "detected": bool(detected and faulty),
+        "detection_time": detection_time if faulty and detected else None,
+        "detection_delay": (detection_time - onset) if faulty and detected else None,
+        "false_alarms": int(np.count_nonzero(rising & before)),
+        "isolated_axes": [names[i] for i in range(robot.m) if isolated[i]],
+        **final,
+        "identification_settling_time": settle,
+        "max_estimate_norm_before_fault": float(w_norm[before].max()) if before.any() else 0.0,
+        "max_residual_over_threshold_before_fault": float(ratio.max()) if ratio.size else 0.0,
+        "impedance_error_rms_after_fault": float(np.sqrt(np.mean(xi_norm[after] ** 2)))
+        if after.any() else None,
+        "impedance_error_max": float(xi_norm.max()) if len(t) else None,
+        "singular_steps": int(np.count_nonzero(s["singular"])),
+        "max_abs_torque": np.abs(s["tau"]).max(axis=0).tolist() if len(t) else None,
+        "wall_time_s": wall,
+        "realtime_factor": float(t[-1] / wall) if len(t) and wall > 0 else None,
+    }  # fmt: skip
