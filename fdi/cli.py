@@ -75,7 +75,7 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
             "m": robot.m,
             "ee_frame": robot.ee_frame,
             "task": robot.task,
-        },  # fmt: skip
+        },
         "fdi_version": __version__,
         "ideal": bool(args.ideal),
         "overrides": list(args.set),
@@ -92,8 +92,10 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
         write_json(out / "summary.json", summary)
         print(_row(r), flush=True)
         if not r.completed:
-            print(f"fdi-sim: interrupted during {name!r}; kept what finished in {out}",
-                  file=sys.stderr)  # fmt: skip
+            print(
+                f"fdi-sim: interrupted during {name!r}; kept what finished in {out}",
+                file=sys.stderr,
+            )
             return 130
     if cfg.plots and not args.no_plots:
         from .plots import save_figures  # matplotlib only when figures are wanted

@@ -248,9 +248,13 @@ def _robot(sec: Section) -> RobotSpec:
     gravity = sec.vector("gravity", 3, [0.0, 0.0, -9.81], broadcast=False)
     sec.raw("viscous_friction", "urdf")  # checked against n once the arm is built
     spec = RobotSpec(
-        source, sec.string("ee_frame", None), sec.string("task", "xyz") or "xyz", locked,
-        (float(gravity[0]), float(gravity[1]), float(gravity[2])), None,
-    )  # fmt: skip
+        source,
+        sec.string("ee_frame", None),
+        sec.string("task", "xyz") or "xyz",
+        locked,
+        (float(gravity[0]), float(gravity[1]), float(gravity[2])),
+        None,
+    )
     sec.done()
     return spec
 
@@ -406,8 +410,12 @@ def _interaction(sec: Section, m: int) -> InteractionConfig:
         damping=sec.vector("damping", m, req("damping", zeros), nonneg=True),
         offset=sec.vector("offset", m, req("offset", zeros)),
     )
-    _refuse_unused(sec, uses, ("amplitude", "rate", "onset", "duration", "frequency",
-                               "stiffness", "damping", "offset"), kind)  # fmt: skip
+    _refuse_unused(
+        sec,
+        uses,
+        ("amplitude", "rate", "onset", "duration", "frequency", "stiffness", "damping", "offset"),
+        kind,
+    )
     sec.done()
     return cfg
 

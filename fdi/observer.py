@@ -205,6 +205,13 @@ class FaultObserver:
             thr_dz = self._threshold(cfg.dead_zone, self.eps_dz)
         self._prev = (q.copy(), v.copy(), terms)
         return Estimate(
-            self.t, r, thr_det, thr_dz, self.alarm, self.detection_time,
-            self.isolated.copy(), self.w.copy(), adapting,
-        )  # fmt: skip
+            self.t,
+            r,
+            thr_det,
+            thr_dz,
+            self.alarm,
+            self.detection_time,
+            self.isolated.copy(),
+            self.w.copy(),
+            adapting,
+        )

@@ -57,8 +57,9 @@ def plot_impedance_error(result: RunResult, ax: Axes | None = None) -> list[Line
     """||xi_true|| = ||p_d - p - p_f(f_true)|| against time (Figs. 2, 4 and 5)."""
     ax = _axes(ax)
     s = result.series
-    lines = ax.plot(s["t"], 1e3 * np.linalg.norm(s["xi_true"], axis=1), lw=1.2,
-                    label=f"{result.name}")  # fmt: skip
+    lines = ax.plot(
+        s["t"], 1e3 * np.linalg.norm(s["xi_true"], axis=1), lw=1.2, label=f"{result.name}"
+    )
     lines += _mark_onset(ax, result)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("impedance error ||ξ|| [mm]")
@@ -93,10 +94,12 @@ def plot_residual(result: RunResult, ax: Axes | None = None) -> list[Line2D]:
     ax = _axes(ax)
     s = result.series
     lines = ax.semilogy(s["t"], np.maximum(s["residual"], 1e-9), lw=1, label="||e_x||")
-    lines += ax.semilogy(s["t"], np.maximum(s["threshold"], 1e-9), "r--", lw=1,
-                         label="detection threshold")  # fmt: skip
-    lines += ax.semilogy(s["t"], np.maximum(s["dead_zone"], 1e-9), "g:", lw=1,
-                         label="dead-zone threshold ε(t)")  # fmt: skip
+    lines += ax.semilogy(
+        s["t"], np.maximum(s["threshold"], 1e-9), "r--", lw=1, label="detection threshold"
+    )
+    lines += ax.semilogy(
+        s["t"], np.maximum(s["dead_zone"], 1e-9), "g:", lw=1, label="dead-zone threshold ε(t)"
+    )
     lines += _mark_onset(ax, result)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("residual [rad, rad/s]")

@@ -49,10 +49,22 @@ class RunResult:
 def _buffers(steps: int, robot: Robot) -> dict[str, np.ndarray]:
     n, m, nq = robot.nv, robot.m, robot.nq
     shapes = {
-        "t": (), "q": (nq,), "v": (n,), "tau": (n,), "p": (m,), "p_d": (m,),
-        "f_true": (m,), "f_measured": (m,), "fault_true": (m,), "w": (m,),
-        "residual": (), "threshold": (), "dead_zone": (), "xi": (m,), "xi_true": (m,),
-    }  # fmt: skip
+        "t": (),
+        "q": (nq,),
+        "v": (n,),
+        "tau": (n,),
+        "p": (m,),
+        "p_d": (m,),
+        "f_true": (m,),
+        "f_measured": (m,),
+        "fault_true": (m,),
+        "w": (m,),
+        "residual": (),
+        "threshold": (),
+        "dead_zone": (),
+        "xi": (m,),
+        "xi_true": (m,),
+    }
     out = {k: np.full((steps, *s), np.nan) for k, s in shapes.items()}
     for k in ("alarm", "exceed", "adapting", "singular", "accommodating"):
         out[k] = np.zeros(steps, dtype=bool)
@@ -207,10 +219,11 @@ def summarize(
         "max_estimate_norm_before_fault": float(w_norm[before].max()) if before.any() else 0.0,
         "max_residual_over_threshold_before_fault": float(ratio.max()) if ratio.size else 0.0,
         "impedance_error_rms_after_fault": float(np.sqrt(np.mean(xi_norm[after] ** 2)))
-        if after.any() else None,
+        if after.any()
+        else None,
         "impedance_error_max": float(xi_norm.max()) if len(t) else None,
         "singular_steps": int(np.count_nonzero(s["singular"])),
         "max_abs_torque": np.abs(s["tau"]).max(axis=0).tolist() if len(t) else None,
         "wall_time_s": wall,
         "realtime_factor": float(t[-1] / wall) if len(t) and wall > 0 else None,
-    }  # fmt: skip
+    }
