@@ -93,7 +93,10 @@ def _build_urdf(path: Path) -> pin.Model:
         with _captured_stderr() as err:
             model = pin.buildModelFromUrdf(str(path))
     except (ValueError, RuntimeError) as exc:
-        reason = err[0] if err and err[0] else str(exc)
+        # urdfdom's own words, without the C++ source locations it appends
+        lines = [ln.strip() for ln in (err[0] if err else "").splitlines()]
+        lines = [ln.removeprefix("Error:").strip() for ln in lines if not ln.startswith("at line")]
+        reason = "; ".join(ln for ln in lines if ln) or str(exc)
         raise ModelError(f"malformed URDF {str(path)!r}: {reason}") from None
     return model
 

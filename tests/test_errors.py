@@ -1,0 +1,141 @@
+"""Every bad model input gives its own FdiError with a message that names the problem."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+import fdi
+from fdi.robot_data import ARMS
+
+from .conftest import URDF
+
+
+def test_missing_urdf(tmp_path):
+    path = tmp_path / "nope.urdf"
+    with pytest.raises(fdi.ModelError, match=re.escape(f"URDF file not found: '{path}'")):
+        fdi.load_robot(path)
+
+
+def test_malformed_urdf_passes_on_the_parsers_reason(tmp_path):
+    path = tmp_path / "bad.urdf"
+    path.write_text(
+        '<robot name="x"><link name="a"/><joint name="j" type="revolute">'
+        '<parent link="a"/><child link="b"/></joint></robot>'
+    )
+    with pytest.raises(
+        fdi.ModelError,
+        match=r"malformed URDF '.*bad\.urdf': Joint \[j\] is of type REVOLUTE but it does not "
+        r"specify limits",
+    ):
+        fdi.load_robot(path)
+
+
+def test_truncated_xml_passes_on_the_parsers_reason(tmp_path):
+    path = tmp_path / "cut.urdf"
+    path.write_text('<robot name="x"><link name="a">')
+    with pytest.raises(fdi.ModelError, match=r"malformed URDF .*XML_ERROR_MISMATCHED_ELEMENT"):
+        fdi.load_robot(path)
+
+
+def test_unknown_frame_is_refused_before_pinocchio_can_crash():
+    # getFrameId returns nframes for an unknown name and computeFrameJacobian then
+    # segfaults: run in a subprocess so that a crash fails this test, not the session.
+    code = textwrap.dedent(
+        f"""
+        import fdi
+        try:
+            fdi.load_robot({str(URDF)!r}, ee_frame="tool_tip", task="xy")
+        except fdi.ModelError as exc:
+            print(exc)
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("ee_frame: no frame 'tool_tip' in the model; frames are: ")
+    for frame in ("universe", "base", "joint1", "link1", "joint2", "link2", "ee_joint", "ee"):
+        assert frame in out.stdout
+
+
+def test_task_larger_than_nv():
+    with pytest.raises(
+        fdi.ModelError,
+        match=re.escape("task: 'xyz' has m=3 axes but the arm has only nv=2 joints"),
+    ):
+        fdi.load_robot(URDF, ee_frame="ee", task="xyz")
+
+
+@pytest.mark.parametrize("task", ["", "zx", "xq", "xyzz"])
+def test_malformed_task(task):
+    with pytest.raises(fdi.ModelError, match=re.escape(f"task: got {task!r}, expected linear")):
+        fdi.load_robot(URDF, task=task)
+
+
+def test_orientation_axes_are_reserved():
+    with pytest.raises(fdi.ModelError, match="orientation axes \\('rpy'\\) are not supported"):
+        fdi.load_robot("ur5", task="xyzrpy")
+
+
+def test_unknown_robot_name_lists_the_valid_ones():
+    valid = ", ".join(sorted(ARMS))
+    with pytest.raises(
+        fdi.ModelError,
+        match=re.escape(f"unknown example-robot-data robot 'pandaa': expected one of {valid}"),
+    ):
+        fdi.load_robot("pandaa")
+
+
+def test_unknown_locked_joint():
+    with pytest.raises(
+        fdi.ModelError, match=re.escape("locked_joints: no joint 'finger' in the model; joints")
+    ):
+        fdi.load_robot("panda", locked_joints=["finger"])
+
+
+def test_bad_gravity_and_mass_scale():
+    with pytest.raises(fdi.ModelError, match=re.escape("gravity: got [0, 1]")):
+        fdi.load_robot(URDF, task="xy", gravity=[0, 1])
+    robot = fdi.load_robot(URDF, task="xy")
+    with pytest.raises(
+        fdi.ModelError, match=re.escape("mass_scale: got -1.0, expected a finite number > 0")
+    ):
+        robot.with_mass_scale(-1.0)
+
+
+def test_errors_are_one_family():
+    assert issubclass(fdi.ModelError, fdi.FdiError)
+    assert issubclass(fdi.ConfigError, fdi.FdiError)
+    assert issubclass(fdi.SimulationError, fdi.FdiError)
+
+
+def test_robot_data_is_found_in_both_packaging_states(tmp_path, monkeypatch):
+    from fdi import robot_data
+
+    real = robot_data.robot_data_dir()
+    assert (real / ARMS["panda"].urdf).is_file()
+    # the loaders package's module names a folder from its build machine that may not exist:
+    # an explicit FDI_ROBOT_DATA_DIR wins, and a wrong one falls through to site-packages
+    monkeypatch.setenv("FDI_ROBOT_DATA_DIR", str(tmp_path / "missing"))
+    assert robot_data.robot_data_dir() == real
+    monkeypatch.setenv("FDI_ROBOT_DATA_DIR", str(real))
+    assert robot_data.robot_data_dir() == real
+
+
+def test_loaders_packaging_state_is_used_when_its_folder_exists(tmp_path, monkeypatch):
+    import types
+
+    from fdi import robot_data
+
+    data = tmp_path / "robots"
+    (data / "ur_description").mkdir(parents=True)
+    pkg = types.ModuleType("example_robot_data")
+    path_mod = types.ModuleType("example_robot_data.path")
+    path_mod.EXAMPLE_ROBOT_DATA_MODEL_DIR = str(data)
+    monkeypatch.setitem(sys.modules, "example_robot_data", pkg)
+    monkeypatch.setitem(sys.modules, "example_robot_data.path", path_mod)
+    monkeypatch.delenv("FDI_ROBOT_DATA_DIR", raising=False)
+    assert robot_data.robot_data_dir() == data
