@@ -26,6 +26,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg import lapack
 
 from .config import ObserverConfig, ThresholdConfig
 from .robot import Robot, Terms
@@ -73,6 +74,12 @@ class FaultObserver:
         # integral over the period of e(t) = Phi(t) e0 + Psi(t) d: Psi e0 + Lambda^-1 (dt - Psi) d
         self._int_e0 = psi[n:]
         self._int_d = (dt - psi[n:]) / lam[n:]
+        # a linear ramp of w over the period, Delta w t / dt, moves e_v by -L (M^-1 J^T Delta w)
+        # at the period's end and its integral by -K (M^-1 J^T Delta w); exact, per component
+        lv, pv = lam[n:], psi[n:]
+        self._ramp_L = (dt - pv) / (lv * dt)
+        self._ramp_K = (0.5 * dt * dt - (dt - pv) / lv) / (lv * dt)
+        self._eye_m = np.eye(m)
         lam_min = float(lam.min())
         self._phi_min = float(np.exp(-lam_min * dt))
         self._psi_min = (1.0 - self._phi_min) / lam_min
@@ -194,8 +201,16 @@ class FaultObserver:
                 self.detection_time = self.t
             # dead zone (18) and the optional gate on detection (Section 4.3)
             if r > thr_dz and (self._ungated or self.alarm):
-                # (17): w' = -Gamma h^T D(e) = Gamma J M^-1 D_v(e), integrated over the period
-                self.w = self._project(self.w + self._Gamma @ (T.J @ (T.Minv @ int_e)))
+                # (17): w' = -Gamma h^T D(e) = Gamma J M^-1 D_v(e), integrated over the period.
+                # w's own ramp during the period feeds back through e (the coupling of (19)):
+                # solve for it, linearly implicit, so the step stays accurate at large Gamma.
+                GJM = self._Gamma @ (T.J @ T.Minv)  # (m, n)
+                MJt = T.Minv @ T.J.T  # (n, m)
+                A = self._eye_m + GJM @ (self._ramp_K[:, None] * MJt)
+                dw = lapack.dgesv(A, GJM @ int_e)[2]  # np.linalg.solve costs 3x more here
+                w_new = self._project(self.w + dw)
+                self.e_v = self.e_v - self._ramp_L * (MJt @ (w_new - self.w))
+                self.w = w_new
                 adapting = True
             if self.alarm:
                 self.isolated |= np.abs(self.w) > cfg.isolation

@@ -237,8 +237,9 @@ def _number(value: Any, key: str, *, positive: bool = False, nonneg: bool = Fals
             pass
         else:
             raise ConfigError(
-                f"{key}: got the string {value!r}, expected a number; YAML reads an exponent "
-                "without a decimal point as a string: write it as 1.0e-3, not 1e-3"
+                f"{key}: got the string {value!r}, expected a number; YAML reads a number with "
+                "an exponent as a string unless it has a decimal point and a signed exponent: "
+                "write 1.0e-3 or 1.0e+6, not 1e-3 or 1.0e6"
             )
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{key}: got {_fmt(value)}, expected a number")

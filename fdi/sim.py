@@ -144,7 +144,7 @@ def simulate(
             if k + 1 == steps:
                 break
             q, v = plant.step(t, q, v, out.tau, dt, human)
-            if not math.isfinite(q @ q + v @ v):  # one dot each: NaN and inf propagate
+            if not math.isfinite(q.sum() + v.sum()):  # NaN and inf propagate through sums
                 raise SimulationError(
                     f"{scenario}: the state became non-finite at t = {t + dt:.4f} s "
                     f"(|tau| max {np.abs(out.tau).max():.3g} N m); lower the gains or dt"

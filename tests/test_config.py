@@ -82,8 +82,10 @@ def test_config_is_frozen():
         ("observer.gama=1.0", "observer.gama: unknown key; did you mean 'gamma'?"),
         ("controler={}", "controler: unknown key; did you mean 'controller'?"),
         ("simulation.dt='1e-3'",
-         "simulation.dt: got the string '1e-3', expected a number; YAML reads an exponent "
-         "without a decimal point as a string: write it as 1.0e-3, not 1e-3"),
+         "simulation.dt: got the string '1e-3', expected a number; YAML reads a number with an "
+         "exponent as a string unless it has a decimal point and a signed exponent: write "
+         "1.0e-3 or 1.0e+6, not 1e-3 or 1.0e6"),
+        ("observer.gamma='1.0e4'", "observer.gamma: got the string '1.0e4', expected a number"),
         ("observer.lambda=[450.0, 200.0, 250.0]",
          "observer.lambda: got [450.0, 200.0, 250.0], expected 4 diagonal entries, a 4x4 "
          "nested list or a scalar"),
