@@ -44,7 +44,7 @@ def _observer(assignments=(), robot=None):
     ["{kind: box, lower: [-20.0, -5.0], upper: [15.0, 5.0]}", "{kind: ball, radius: 12.0}"],
 )
 def test_estimate_stays_in_the_fault_set_under_any_input(projection):
-    obs, robot, cfg = _observer(
+    obs, _robot, cfg = _observer(
         [f"observer.projection={projection}", "observer.gate=none",
          "observer.dead_zone={kind: constant, value: 0.0}"]
     )  # fmt: skip
@@ -107,7 +107,7 @@ def test_bound_threshold_bounds_the_residual_when_healthy(assignments):
 
 
 def test_paper_threshold_filters_eq27_with_the_slowest_gain():
-    obs, robot, cfg = _observer(
+    obs, _robot, cfg = _observer(
         ["observer.dead_zone={kind: paper, upsilon: 0.01}", "observer.gate=none"]
     )
     q, v = cfg.simulation.q0.copy(), np.array([1.0, 1.0])  # both outside Upsilon: 10.0
