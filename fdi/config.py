@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, FdiError
+from .gains import design_gamma
 from .robot import Robot, load_robot
 from .schema import REQUIRED, Section, read_yaml
 
@@ -124,7 +125,8 @@ class ThresholdConfig:
 class ObserverConfig:
     """The PI fault observer, Eqs. (13), (16)-(18).
 
-    Lambda: diagonal of Lambda, (2n,) [1/s]; Gamma: learning rate, (m, m).
+    Lambda: diagonal of Lambda, (2n,) [1/s]; Gamma: learning rate, (m, m), given or designed
+    from a time constant at the initial posture (fdi.gains.design_gamma).
     torque_bound: declared bound on unknown joint torques, (n,) [N m]; force_bound: on
     force-sensor noise, (m,) [N]; mass_error: declared relative mass/inertia error;
     floor: added to a 'bound' threshold, covering discretisation residuals.
@@ -322,7 +324,27 @@ def _threshold(sec: Section) -> ThresholdConfig:
     return ThresholdConfig(kind, value, levels, upsilon)
 
 
-def _observer(sec: Section, n: int, m: int) -> ObserverConfig:
+def _gamma(sec: Section, robot: Robot, q0: np.ndarray, lambda_v: np.ndarray) -> np.ndarray:
+    """Gamma as a matrix, or designed from ``{time_constant: tau}`` at the initial posture."""
+    raw = sec.raw("gamma")
+    if not isinstance(raw, dict):
+        return sec.matrix("gamma", robot.m)
+    g = sec.section("gamma")
+    tau = g.number("time_constant", positive=True)
+    g.done()
+    fastest = 1.0 / float(lambda_v.min())
+    if tau < fastest:
+        raise ConfigError(
+            f"{g.key('time_constant')}: got {tau}, expected at least 1 / min(lambda_v) = "
+            f"{fastest:.4g} s, so that the state error settles faster than the fault estimate"
+        )
+    gamma = design_gamma(robot, q0, lambda_v, tau)
+    gamma.setflags(write=False)
+    return gamma
+
+
+def _observer(sec: Section, robot: Robot, q0: np.ndarray) -> ObserverConfig:
+    n, m = robot.nv, robot.m
     dz = _threshold(sec.section("dead_zone"))
     det = _threshold(sec.section("detection"))
     for key, t in (("dead_zone", dz), ("detection", det)):
@@ -352,9 +374,10 @@ def _observer(sec: Section, n: int, m: int) -> ObserverConfig:
     else:
         radius = proj.number("radius", positive=True)
         lower = upper = np.full(m, np.inf)
+    lam = np.diag(sec.matrix("lambda", 2 * n, diagonal=True)).copy()
     cfg = ObserverConfig(
-        Lambda=np.diag(sec.matrix("lambda", 2 * n, diagonal=True)).copy(),
-        Gamma=sec.matrix("gamma", m),
+        Lambda=lam,
+        Gamma=_gamma(sec, robot, q0, lam[n:]),
         dead_zone=dz,
         detection=det,
         torque_bound=unc.vector("torque_bound", n, 0.0, nonneg=True),
@@ -509,18 +532,19 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
     if viscous is not None:
         spec = replace(spec, viscous_friction=viscous)
     out = top.section("output", required=False)
+    simulation = _simulation(top.section("simulation"), top.section("initial"), robot)
     cfg = Config(
         name=name,
         path=None,
         robot=spec,
         plant=_plant(top.section("plant", required=False), n, m),
         controller=_controller(top.section("controller"), n, m),
-        observer=_observer(top.section("observer"), n, m),
+        observer=_observer(top.section("observer"), robot, simulation.q0),
         accommodation=_accommodation(top.section("accommodation", required=False)),
         interaction=_interaction(top.section("interaction"), m),
         trajectory=_trajectory(top.section("trajectory", required=False), m),
         fault=_fault(top.section("fault"), m),
-        simulation=_simulation(top.section("simulation"), top.section("initial"), robot),
+        simulation=simulation,
         out_dir=out.string("dir", None),
         plots=out.boolean("plots", True),
         n=n,

@@ -158,6 +158,7 @@ class ImpedanceController:
         self.Md_inv = np.linalg.inv(cfg.Md)
         self._MdKv = self.Md_inv @ cfg.Kv
         self.posture = np.array(posture, dtype=float)
+        self._m = robot.m
         self.redundant = robot.nv > robot.m
         self._eye = np.eye(robot.nv)
 
@@ -181,7 +182,7 @@ class ImpedanceController:
         """
         cfg, flt = self.cfg, self.filter
         J = terms.J
-        m = self.robot.m
+        m = self._m
         z = flt.z
         xi = ref.p - terms.p - z[:m]  # Eq. (6)
         dxi = ref.dp - J @ v - z[m:]  # Eq. (7)

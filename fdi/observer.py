@@ -193,7 +193,8 @@ class FaultObserver:
             if self._paper is not None:
                 eta_p = self._eta_paper(v0, self._paper)
                 self._eps_paper = self._phi_min * self._eps_paper + self._psi_min * eta_p
-            r = self.residual
+            e_q, e_v = self.e_q, self.e_v
+            r = math.sqrt(e_q @ e_q + e_v @ e_v)
             thr_det = self._threshold(cfg.detection, self.eps_det)
             thr_dz = self._threshold(cfg.dead_zone, self.eps_dz)
             if not self.alarm and self.t >= cfg.detection_start and r > thr_det:

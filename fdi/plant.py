@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import pinocchio as pin
 
 from .config import PlantConfig
 from .robot import Robot
@@ -80,19 +81,28 @@ class Plant:
         h2, h6 = 0.5 * h, h / 6.0
         integrate = r.integrate
         if self.time_only_force:
-            # the force depends on t alone: evaluate it once per distinct stage time
-            acc = self._acceleration_given_force
+            # the force depends on t alone: evaluate it once per distinct stage time, and bind
+            # the Pinocchio calls once (this loop is most of a simulation's cost)
+            model, data, fid, rows = r.model, r.data, r.frame_id, r._rows
+            jac, aba, lwa = pin.computeFrameJacobian, pin.aba, pin.LOCAL_WORLD_ALIGNED
+            friction = self.friction
             zero = r.zero_task
+
+            def acc(q: np.ndarray, v: np.ndarray, f: np.ndarray) -> np.ndarray:
+                total = tau - jac(model, data, q, fid, lwa)[rows].T @ f
+                total -= friction(v)
+                return aba(model, data, q, v, total).copy()
+
             for i in range(self.cfg.substeps):
                 ti = t + i * h
                 f_mid = force(ti + h2, zero, zero)
-                a1 = acc(q, v, tau, force(ti, zero, zero))
+                a1 = acc(q, v, force(ti, zero, zero))
                 v2 = v + h2 * a1
-                a2 = acc(integrate(q, v, h2), v2, tau, f_mid)
+                a2 = acc(integrate(q, v, h2), v2, f_mid)
                 v3 = v + h2 * a2
-                a3 = acc(integrate(q, v2, h2), v3, tau, f_mid)
+                a3 = acc(integrate(q, v2, h2), v3, f_mid)
                 v4 = v + h * a3
-                a4 = acc(integrate(q, v3, h), v4, tau, force(ti + h, zero, zero))
+                a4 = acc(integrate(q, v3, h), v4, force(ti + h, zero, zero))
                 q, v = self._combine(q, v, v2, v3, v4, a1, a2, a3, a4, h6)
             return q, v
         accs = self.acceleration
@@ -107,14 +117,6 @@ class Plant:
             a4 = accs(ti + h, integrate(q, v3, h), v4, tau, force)
             q, v = self._combine(q, v, v2, v3, v4, a1, a2, a3, a4, h6)
         return q, v
-
-    def _acceleration_given_force(
-        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, f: np.ndarray
-    ) -> np.ndarray:
-        r = self.robot
-        total = tau - r.jacobian(q).T @ f
-        total -= self.friction(v)
-        return r.forward_dynamics(q, v, total)
 
     def _combine(self, q, v, v2, v3, v4, a1, a2, a3, a4, h6):  # type: ignore[no-untyped-def]
         """The RK4 update, in place on the stage buffers it owns."""

@@ -141,6 +141,9 @@ class Robot:
         self.task = task
         self.frame_id = model.getFrameId(ee_frame)
         self.rows = rows
+        self.nq: int = model.nq  # size of a configuration
+        self.nv: int = model.nv  # size of a velocity
+        self.m: int = len(rows)  # task dimension
         self._rows = np.array(rows, dtype=int)  # fancy index: always returns a copy
         self.damping = damping  # (nv,) diagonal of F [N m s/rad]
         self._zero_v = np.zeros(model.nv)
@@ -156,9 +159,6 @@ class Robot:
         self.zero_task = np.zeros(len(rows))  # (m,), read-only placeholder
         self.zero_task.setflags(write=False)
 
-    nq = property(lambda self: self.model.nq, doc="size of a configuration")
-    nv = property(lambda self: self.model.nv, doc="size of a velocity")
-    m = property(lambda self: len(self.rows), doc="task dimension")
 
     def __repr__(self) -> str:
         return (

@@ -109,6 +109,15 @@ def simulate(
     correct_ff = cfg.accommodation.correct_feedforward
 
     rec = _buffers(steps, robot)
+    # the recording arrays, bound once: a dict lookup per sample and series adds up
+    r_t, r_q, r_v, r_tau, r_p, r_pd = (rec[k] for k in ("t", "q", "v", "tau", "p", "p_d"))
+    r_ft, r_fm, r_fault, r_w = (rec[k] for k in ("f_true", "f_measured", "fault_true", "w"))
+    r_res, r_thr, r_dz, r_xi, r_xit = (
+        rec[k] for k in ("residual", "threshold", "dead_zone", "xi", "xi_true")
+    )
+    r_alarm, r_adapt, r_exceed, r_sing, r_acc = (
+        rec[k] for k in ("alarm", "adapting", "exceed", "singular", "accommodating")
+    )
     prev_tau: np.ndarray | None = None
     prev_f: np.ndarray | None = None
     done = 0
@@ -128,18 +137,16 @@ def simulate(
             xi_true = ref.p - T.p - true_filter.p
             true_filter.step(f_true)
 
-            rec["t"][k] = t
-            rec["q"][k], rec["v"][k], rec["tau"][k] = q, v, out.tau
-            rec["p"][k], rec["p_d"][k] = T.p, ref.p
-            rec["f_true"][k], rec["f_measured"][k] = f_true, f_meas
-            rec["fault_true"][k] = f_meas - f_sensor
-            rec["w"][k] = est.w
-            rec["residual"][k], rec["threshold"][k] = est.residual, est.threshold
-            rec["dead_zone"][k] = est.dead_zone
-            rec["alarm"][k], rec["adapting"][k] = est.alarm, est.adapting
-            rec["exceed"][k] = est.residual > est.threshold
-            rec["xi"][k], rec["xi_true"][k] = out.xi, xi_true
-            rec["singular"][k], rec["accommodating"][k] = out.singular, on
+            r_t[k], r_q[k], r_v[k], r_tau[k] = t, q, v, out.tau
+            r_p[k], r_pd[k], r_ft[k], r_fm[k] = T.p, ref.p, f_true, f_meas
+            r_fault[k] = f_meas - f_sensor
+            r_w[k], r_res[k], r_thr[k], r_dz[k] = est.w, est.residual, est.threshold, est.dead_zone
+            r_alarm[k], r_adapt[k], r_exceed[k] = (
+                est.alarm,
+                est.adapting,
+                est.residual > est.threshold,
+            )
+            r_xi[k], r_xit[k], r_sing[k], r_acc[k] = out.xi, xi_true, out.singular, on
             done = k + 1
             if k + 1 == steps:
                 break
