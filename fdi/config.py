@@ -331,6 +331,7 @@ def _gamma(sec: Section, robot: Robot, q0: np.ndarray, lambda_v: np.ndarray) -> 
         return sec.matrix("gamma", robot.m)
     g = sec.section("gamma")
     tau = g.number("time_constant", positive=True)
+    rho = g.number("regularization", 0.05, nonneg=True)
     g.done()
     fastest = 1.0 / float(lambda_v.min())
     if tau < fastest:
@@ -338,7 +339,7 @@ def _gamma(sec: Section, robot: Robot, q0: np.ndarray, lambda_v: np.ndarray) -> 
             f"{g.key('time_constant')}: got {tau}, expected at least 1 / min(lambda_v) = "
             f"{fastest:.4g} s, so that the state error settles faster than the fault estimate"
         )
-    gamma = design_gamma(robot, q0, lambda_v, tau)
+    gamma = design_gamma(robot, q0, lambda_v, tau, rho)
     gamma.setflags(write=False)
     return gamma
 

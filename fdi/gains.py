@@ -6,12 +6,13 @@ fast against the estimation, the velocity error settles at e_v = Lambda_v^-1 M^-
 
     de_w/dt = -Gamma S e_w,    S = J M^-1 Lambda_v^-1 M^-1 J^T    (m, m)
 
-The rule used here is diagonal, like the paper's Gamma: Gamma_ii = 1 / (tau S_ii), so that
-each task axis, taken alone, is estimated with time constant tau. A full inverse S^-1 / tau
-would give every direction tau, but its gain along the weakest direction is cond(S) times
-the strongest and amplifies every residual that is not the fault as much: on the paper's arm
-cond(S) is about 350 and that design learns friction. The coupled modes that remain are
-reported by ``implied_time_constants``. docs/arms.md walks through it.
+Gamma = S^-1 / tau makes that de_w/dt = -e_w / tau: every fault direction settles with the
+time constant tau, along a straight line, so a dead zone that stops adaptation early leaves a
+partial estimate that points the right way. Its gain along the weakest direction is cond(S)
+times the strongest, though, and it amplifies every residual that is not the fault (noise,
+sampling, model error) as much; so S is regularised by rho times its largest eigenvalue,
+which caps that amplification at 1 / rho and slows only the directions weaker than
+rho s_max. docs/arms.md walks through it and the measurements behind rho = 0.05.
 """
 
 from __future__ import annotations
@@ -33,19 +34,28 @@ def estimation_sensitivity(robot: Robot, q: np.ndarray, lambda_v: np.ndarray) ->
 
 
 def design_gamma(
-    robot: Robot, q: np.ndarray, lambda_v: np.ndarray, time_constant: float
+    robot: Robot,
+    q: np.ndarray,
+    lambda_v: np.ndarray,
+    time_constant: float,
+    regularization: float = 0.05,
 ) -> np.ndarray:
-    """Diagonal Gamma (m, m) with Gamma_ii = 1 / (tau S_ii): each axis alone settles with
-    time constant tau [s] at the posture q."""
+    """Gamma = (S + rho s_max I)^-1 / tau, (m, m), symmetric positive definite: the fault
+    estimate settles with time constant tau [s] at the posture q along every direction whose
+    sensitivity exceeds rho s_max (rho = ``regularization``)."""
     if not (np.isfinite(time_constant) and time_constant > 0):
         raise ConfigError(f"time_constant: got {time_constant!r}, expected a number > 0 [s]")
-    d = np.diag(estimation_sensitivity(robot, q, lambda_v))
-    if np.any(d <= 1e-12 * max(d.max(), 1e-300)):
+    if not (np.isfinite(regularization) and regularization >= 0):
+        raise ConfigError(f"regularization: got {regularization!r}, expected a number >= 0")
+    S = estimation_sensitivity(robot, q, lambda_v)
+    eig = np.linalg.eigvalsh(S)
+    if eig.min() <= 1e-12 * max(eig.max(), 1e-300) and regularization == 0:
         raise ConfigError(
-            "observer.gamma.time_constant: a task axis is not observable at the initial "
-            f"posture (diagonal of S {d.tolist()}); move away from the singularity"
+            "observer.gamma: the fault is not observable at the initial posture "
+            f"(eigenvalues of S {eig.tolist()}); move away from the singularity or regularise"
         )
-    return np.diag(1.0 / (time_constant * d))
+    G = np.linalg.inv(S + regularization * eig.max() * np.eye(len(S))) / time_constant
+    return 0.5 * (G + G.T)
 
 
 def implied_time_constants(

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -78,7 +78,8 @@ def simulate(
     ideal: bool = False,
     robot: Robot | None = None,
 ) -> RunResult:
-    """Run one scenario of ``cfg``; ``ideal`` makes the plant the nominal model, noise-free.
+    """Run one scenario of ``cfg``; ``ideal`` makes the plant the nominal model, noise-free,
+    and tells the observer so (its declared uncertainty becomes zero): the textbook case.
 
     A KeyboardInterrupt ends the run early and returns what was recorded, with
     ``completed=False``.
@@ -103,7 +104,11 @@ def simulate(
     plant.time_only_force = not human.depends_on_state
     fault = SensorFault(cfg.fault, rng, dt)
     ctrl = ImpedanceController(robot, cfg.controller, dt, posture=sim.q0)
-    observer = FaultObserver(robot, cfg.observer, dt)
+    obs_cfg = cfg.observer
+    if ideal:
+        zero_n, zero_m = np.zeros(robot.nv), np.zeros(robot.m)
+        obs_cfg = replace(obs_cfg, torque_bound=zero_n, force_bound=zero_m, mass_error=0.0)
+    observer = FaultObserver(robot, obs_cfg, dt)
     true_filter = ImpedanceFilter(cfg.controller.Md, cfg.controller.Bd, cfg.controller.Kd, dt)
     always = cfg.accommodation.activation == "always"
     correct_ff = cfg.accommodation.correct_feedforward

@@ -1,0 +1,53 @@
+# Franka Panda (example-robot-data), 7 DOF, fingers locked, 3-D translational task: n > m.
+# How each value was chosen: docs/arms.md ("Shipped arms").
+robot:
+  source: panda                  # example-robot-data name; fingers locked by default
+  ee_frame: panda_hand_tcp
+  task: xyz
+  locked_joints: [panda_finger_joint1, panda_finger_joint2]
+  gravity: [0.0, 0.0, -9.81]
+  viscous_friction: urdf         # the URDF's damping, 0.003 N m s/rad
+
+plant:
+  coulomb:                       # declared model: 2 % of each joint's URDF effort limit
+    positive: [1.74, 1.74, 1.74, 1.74, 0.24, 0.24, 0.24]
+    negative: [1.74, 1.74, 1.74, 1.74, 0.24, 0.24, 0.24]
+    velocity: 0.01
+  mass_scale: 1.05               # every link 5 % heavier than the nominal model
+  substeps: 1
+
+controller:
+  impedance: {inertia: 2.0, damping: 60.0, stiffness: 500.0}
+  kp: 5000.0                     # xi dynamics: wn = sqrt(kp / Md) = 50 rad/s,
+  kv: 200.0                      # critically damped: kv = 2 Md wn
+  singularity: {sigma_min: 0.02, damping_max: 0.02}
+  null_space: {stiffness: 25.0, damping: 10.0}   # joint posture = initial posture
+
+observer:
+  lambda: 300.0                  # every component; lambda dt = 0.3
+  gamma: {time_constant: 0.01}   # fdi.gains.design_gamma at the initial posture
+  dead_zone: {kind: bound}
+  detection: {kind: bound}
+  uncertainty:
+    torque_bound: [1.74, 1.74, 1.74, 1.74, 0.24, 0.24, 0.24]   # the declared Coulomb model
+    mass_error: 0.05
+    floor: 1.0e-3
+  gate: detection
+  projection: {kind: box, lower: -50.0, upper: 50.0}
+  isolation: 1.0
+
+accommodation: {activation: after_detection, correct_feedforward: true}
+
+interaction: {kind: tanh, amplitude: [20.0, 15.0, -10.0], rate: 0.2}
+
+trajectory: {kind: hold}
+
+initial:
+  q: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # Franka's "ready" posture
+  v: 0.0
+
+fault: {kind: bias, onset: 2.0, value: [10.0, 8.0, -6.0]}
+
+simulation: {dt: 1.0e-3, horizon: 10.0, seed: 0}
+
+output: {plots: true}
