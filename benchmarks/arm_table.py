@@ -32,7 +32,8 @@ def row(path: Path, ideal: bool) -> str:
         f"| {h['false_alarms']} | {'-' if delay is None else f'{1e3 * delay:.0f}'} "
         f"| {','.join(a['isolated_axes']) or '-'} "
         f"| {'-' if settle is None else f'{settle - cfg.fault.onset:.2f}'} "
-        f"| {a['identification_error_final']:.2f} | {1e3 * f['impedance_error_rms_after_fault']:.2f} "
+        f"| {a['identification_error_final']:.2f} "
+        f"| {1e3 * f['impedance_error_rms_after_fault']:.2f} "
         f"| {1e3 * a['impedance_error_rms_after_fault']:.2f} | {ratio:.1f} "
         f"| {h['max_estimate_norm_before_fault']:.2f} | {inside} |"
     )
@@ -40,10 +41,12 @@ def row(path: Path, ideal: bool) -> str:
 
 def main() -> None:
     paths = [Path(p) for p in sys.argv[1:]] or sorted((ROOT / "configs").glob("*.yaml"))
-    print("| config | plant | n | m | false alarms (healthy) | detection delay [ms] "
-          "| isolated | w within 2 % after onset [s] | id. error [N] | xi rms fault [mm] "
-          "| xi rms accommodated [mm] | reduction | max ‖w‖ before fault [N] "
-          "| inside joint limits |")  # fmt: skip
+    print(
+        "| config | plant | n | m | false alarms (healthy) | detection delay [ms] "
+        "| isolated | w within 2 % after onset [s] | id. error [N] | xi rms fault [mm] "
+        "| xi rms accommodated [mm] | reduction | max ‖w‖ before fault [N] "
+        "| inside joint limits |"
+    )
     print("|" + "---|" * 14)
     for p in paths:
         for ideal in (True, False):

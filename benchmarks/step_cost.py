@@ -27,6 +27,7 @@ from fdi.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "configs" / "reyes_kelly.yaml"
+PANDA = ROOT / "configs" / "panda.yaml"
 
 
 def best_us(fn: Callable[[], object], steps: int, repeat: int) -> float:
@@ -51,10 +52,15 @@ def cf_terms(q: np.ndarray, v: np.ndarray):
     det = m11 * m22 - m12 * m12
     M = np.array([[m11, m12], [m12, m22]])
     Minv = np.array([[m22, -m12], [-m12, m11]]) / det
-    bias = np.array(
-        [-2 * A2 * s2 * v[0] * v[1] - A2 * s2 * v[1] ** 2 + G1 * s1 + G2 * s12,
-         A2 * s2 * v[0] ** 2 + G2 * s12]
-    ) + F * v  # fmt: skip
+    bias = (
+        np.array(
+            [
+                -2 * A2 * s2 * v[0] * v[1] - A2 * s2 * v[1] ** 2 + G1 * s1 + G2 * s12,
+                A2 * s2 * v[0] ** 2 + G2 * s12,
+            ]
+        )
+        + F * v
+    )
     p = L * np.array([s1 + s12, -(c1 + c12)])
     J = L * np.array([[c1 + c12, c12], [s1 + s12, s12]])
     w12 = v[0] + v[1]
@@ -83,7 +89,7 @@ class FloorObserver:
     def update(self, q, v, tau, f):
         terms = cf_terms(q, v)
         if self.prev is not None:
-            q0, v0, (M, Minv, bias, p, J, jdv) = self.prev
+            q0, v0, (_M, Minv, bias, _p, J, _jdv) = self.prev
             u = tau - J.T @ (f - self.w)
             dv = (v - v0) / self.dt - Minv @ (u - bias)
             dq = (q - q0) / self.dt - 0.5 * (v0 + v)
@@ -106,7 +112,7 @@ class FloorObserver:
 
 
 def floor_controller(q, v, ref, f, z, Md_inv, Kp, Kv, A_acc):
-    M, Minv, bias, p, J, jdv = cf_terms(q, v)
+    M, _Minv, bias, p, J, jdv = cf_terms(q, v)
     xi = ref.p - p - z[:2]
     dxi = ref.dp - J @ v - z[2:]
     a = ref.ddp - (A_acc @ z + Md_inv @ f) + Md_inv @ (Kp @ xi + Kv @ dxi)
@@ -115,7 +121,7 @@ def floor_controller(q, v, ref, f, z, Md_inv, Kp, Kv, A_acc):
 
 def floor_substep(q, v, tau, f, h, fc):
     def acc(q, v):
-        M, Minv, bias, p, J, jdv = cf_terms(q, v)
+        _M, Minv, bias, _p, J, _jdv = cf_terms(q, v)
         s = np.tanh(v / 0.01)
         return Minv @ (tau - bias - J.T @ f - (fc[0] + fc[1] * s) * s)
 
@@ -148,24 +154,6 @@ def fdi_pieces(cfg: fdi.Config, robot: fdi.Robot, q: np.ndarray):
     }
 
 
-def panda_config() -> fdi.Config:
-    from dataclasses import replace
-
-    cfg = load_config(PAPER)
-    robot = fdi.load_robot("panda")
-    n, m = robot.nv, robot.m
-    eye = np.eye(m)
-    ctl = replace(cfg.controller, Md=2.0 * eye, Bd=60.0 * eye, Kd=500.0 * eye,
-                  Kp=5000.0 * eye, Kv=200.0 * eye, null_stiffness=10.0, null_damping=5.0)
-    obs = replace(cfg.observer, Lambda=np.full(2 * n, 300.0), Gamma=1.0e4 * eye,
-                  torque_bound=np.full(n, 1.0), lower=np.full(m, -50.0), upper=np.full(m, 50.0))
-    plant = replace(cfg.plant, coulomb_positive=np.full(n, 1.0),
-                    coulomb_negative=np.full(n, 1.0))
-    inter = replace(cfg.interaction, amplitude=np.full(m, 30.0))
-    return replace(cfg, controller=ctl, observer=obs, plant=plant, interaction=inter, n=n, m=m)
-    # fmt: skip
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -175,11 +163,11 @@ def main() -> None:
     cfg = load_config(PAPER)
     rk = cfg.robot.build()
     q2 = cfg.simulation.q0.copy()
-    panda = fdi.load_robot("panda")
-    qp = panda.random_configuration(np.random.default_rng(1), margin=0.3)
+    pcfg = load_config(PANDA)
+    panda = pcfg.robot.build()
     rows = {
         "reyes_kelly": fdi_pieces(cfg, rk, q2),
-        "panda": fdi_pieces(panda_config(), panda, qp),
+        "panda": fdi_pieces(pcfg, panda, pcfg.simulation.q0.copy()),
     }
     # the floor, on the same state
     v = np.random.default_rng(0).normal(0, 0.2, 2)
@@ -190,8 +178,10 @@ def main() -> None:
     f, tau = np.full(2, 5.0), cf_terms(q2, v)[2].copy()
     fobs = FloorObserver(cfg)
     fobs.update(q2, v, None, None)
-    fc = (0.5 * (cfg.plant.coulomb_positive + cfg.plant.coulomb_negative),
-          0.5 * (cfg.plant.coulomb_positive - cfg.plant.coulomb_negative))  # fmt: skip
+    fc = (
+        0.5 * (cfg.plant.coulomb_positive + cfg.plant.coulomb_negative),
+        0.5 * (cfg.plant.coulomb_positive - cfg.plant.coulomb_negative),
+    )
     floor = {
         "terms": lambda: cf_terms(q2, v),
         "controller step (incl. terms)": lambda: floor_controller(
@@ -209,9 +199,10 @@ def main() -> None:
         print(f"{piece:<32} {t_floor:>12.1f} {t_rk:>10.1f} {t_rk / t_floor:>6.2f} {t_p:>10.1f}")
 
     print("\nreal-time factor of the paper's three 10 s runs (healthy, fault, accommodated)")
-    for name, path, ideal in (("reyes_kelly.yaml", PAPER, False),
-                              ("reyes_kelly_ideal.yaml", ROOT / "configs" / "reyes_kelly_ideal.yaml",
-                               True)):  # fmt: skip
+    for name, path, ideal in (
+        ("reyes_kelly.yaml", PAPER, False),
+        ("reyes_kelly_ideal.yaml", ROOT / "configs" / "reyes_kelly_ideal.yaml", True),
+    ):
         c = load_config(path)
         best = 0.0
         for _ in range(max(1, args.repeat // 2)):
@@ -220,13 +211,11 @@ def main() -> None:
                 fdi.simulate(c, sc, ideal=ideal)
             best = max(best, 3 * c.simulation.horizon / (time.perf_counter() - t0))
         print(f"  {name:<24} {best:5.1f}x real time (best of {max(1, args.repeat // 2)})")
-    pc = panda_config()
-    from dataclasses import replace
-
-    pc = replace(pc, simulation=replace(pc.simulation, q0=qp, v0=np.zeros(panda.nv), horizon=2.0))
     t0 = time.perf_counter()
-    fdi.simulate(pc, "accommodated", robot=panda)
-    print(f"  {'panda (2 s, accommodated)':<24} {2.0 / (time.perf_counter() - t0):5.1f}x real time")
+    for sc in fdi.SCENARIOS:
+        fdi.simulate(pcfg, sc, robot=panda)
+    rtf = 3 * pcfg.simulation.horizon / (time.perf_counter() - t0)
+    print(f"  {'panda.yaml':<24} {rtf:5.1f}x real time (once)")
 
 
 if __name__ == "__main__":

@@ -277,7 +277,7 @@ def _plant(sec: Section, n: int, m: int) -> PlantConfig:
         coulomb_velocity=c.number("velocity", 0.01, positive=True),
         mass_scale=sec.number("mass_scale", 1.0, positive=True),
         force_noise_std=sec.vector("force_noise_std", m, 0.0, nonneg=True),
-        substeps=sec.integer("substeps", 2, minimum=1),
+        substeps=sec.integer("substeps", 1, minimum=1),
     )
     c.done()
     sec.done()

@@ -159,7 +159,6 @@ class Robot:
         self.zero_task = np.zeros(len(rows))  # (m,), read-only placeholder
         self.zero_task.setflags(write=False)
 
-
     def __repr__(self) -> str:
         return (
             f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, m={self.m}, "

@@ -23,12 +23,13 @@ def reyes_kelly() -> fdi.Robot:
 ARMS = {
     "reyes_kelly": lambda: fdi.load_robot(CONFIGS / "reyes_kelly.yaml"),
     "panda": lambda: fdi.load_robot(
-        "panda", ee_frame="panda_hand_tcp",
+        "panda",
+        ee_frame="panda_hand_tcp",
         locked_joints=["panda_finger_joint1", "panda_finger_joint2"],
     ),
     "ur5": lambda: fdi.load_robot("ur5", task="xyz"),
     "kinova": lambda: fdi.load_robot("kinova", task="xyz"),
-}  # fmt: skip
+}
 
 
 @pytest.fixture(scope="session", params=sorted(ARMS))

@@ -51,8 +51,10 @@ def test_load_robot_from_config_equals_direct_load():
     a = fdi.load_robot(BASE)
     b = fdi.load_robot(
         Path(__file__).parents[1] / "robots" / "reyes_kelly.urdf",
-        ee_frame="ee", task="xy", gravity=[0.0, -9.81, 0.0],
-    )  # fmt: skip
+        ee_frame="ee",
+        task="xy",
+        gravity=[0.0, -9.81, 0.0],
+    )
     q, v = np.array([0.3, -0.7]), np.array([0.2, 0.1])
     np.testing.assert_array_equal(a.terms(q, v).M, b.terms(q, v).M)
     np.testing.assert_array_equal(a.gravity(q), b.gravity(q))
@@ -81,44 +83,66 @@ def test_config_is_frozen():
     [
         ("observer.gama=1.0", "observer.gama: unknown key; did you mean 'gamma'?"),
         ("controler={}", "controler: unknown key; did you mean 'controller'?"),
-        ("simulation.dt='1e-3'",
-         "simulation.dt: got the string '1e-3', expected a number; YAML reads a number with an "
-         "exponent as a string unless it has a decimal point and a signed exponent: write "
-         "1.0e-3 or 1.0e+6, not 1e-3 or 1.0e6"),
+        (
+            "simulation.dt='1e-3'",
+            "simulation.dt: got the string '1e-3', expected a number; YAML reads a number with an "
+            "exponent as a string unless it has a decimal point and a signed exponent: write "
+            "1.0e-3 or 1.0e+6, not 1e-3 or 1.0e6",
+        ),
         ("observer.gamma='1.0e4'", "observer.gamma: got the string '1.0e4', expected a number"),
-        ("observer.lambda=[450.0, 200.0, 250.0]",
-         "observer.lambda: got [450.0, 200.0, 250.0], expected 4 diagonal entries, a 4x4 "
-         "nested list or a scalar"),
-        ("observer.gamma=[[1.0, 2.0], [0.0, 1.0]]",
-         "observer.gamma: got [[1.0, 2.0], [0.0, 1.0]], expected a symmetric matrix"),
-        ("controller.impedance.stiffness=[[1.0, 2.0], [2.0, 1.0]]",
-         "controller.impedance.stiffness: got [[1.0, 2.0], [2.0, 1.0]] with smallest "
-         "eigenvalue -1, expected a positive-definite matrix"),
-        ("controller.kp=[[5000.0, 1.0], [1.0, 5000.0]]",
-         "controller.kp: got [[5000.0, 1.0], [1.0, 5000.0]], expected a diagonal matrix"),
-        ("controller.kv=-200.0",
-         "controller.kv: got -200.0 with smallest eigenvalue -200, expected a "
-         "positive-definite matrix"),
+        (
+            "observer.lambda=[450.0, 200.0, 250.0]",
+            "observer.lambda: got [450.0, 200.0, 250.0], expected 4 diagonal entries, a 4x4 "
+            "nested list or a scalar",
+        ),
+        (
+            "observer.gamma=[[1.0, 2.0], [0.0, 1.0]]",
+            "observer.gamma: got [[1.0, 2.0], [0.0, 1.0]], expected a symmetric matrix",
+        ),
+        (
+            "controller.impedance.stiffness=[[1.0, 2.0], [2.0, 1.0]]",
+            "controller.impedance.stiffness: got [[1.0, 2.0], [2.0, 1.0]] with smallest "
+            "eigenvalue -1, expected a positive-definite matrix",
+        ),
+        (
+            "controller.kp=[[5000.0, 1.0], [1.0, 5000.0]]",
+            "controller.kp: got [[5000.0, 1.0], [1.0, 5000.0]], expected a diagonal matrix",
+        ),
+        (
+            "controller.kv=-200.0",
+            "controller.kv: got -200.0 with smallest eigenvalue -200, expected a "
+            "positive-definite matrix",
+        ),
         ("simulation.horizon=.nan", "simulation.horizon: got nan, expected a finite number"),
         ("fault.value=[10.0, .inf]", "fault.value[1]: got inf, expected a finite number"),
-        ("fault.kind=yes",
-         "fault.kind: got True (YAML reads yes/no/on/off as booleans), expected one of bias, "
-         "drift, gain, stuck, spikes, noise"),
-        ("fault.kind=bais", "fault.kind: got 'bais', expected one of bias, drift, gain, stuck, "
-         "spikes, noise; did you mean 'bias'?"),
+        (
+            "fault.kind=yes",
+            "fault.kind: got True (YAML reads yes/no/on/off as booleans), expected one of bias, "
+            "drift, gain, stuck, spikes, noise",
+        ),
+        (
+            "fault.kind=bais",
+            "fault.kind: got 'bais', expected one of bias, drift, gain, stuck, "
+            "spikes, noise; did you mean 'bias'?",
+        ),
         ("fault.scale=2.0", "fault.scale: not used by kind 'bias'; its keys are: value"),
         ("initial.q=[0.1]", "initial.q: got [0.1], expected a list of 2 numbers"),
-        ("plant.coulomb.positive=[-1.0, 1.0]",
-         "plant.coulomb.positive[0]: got -1.0, expected a number >= 0"),
+        (
+            "plant.coulomb.positive=[-1.0, 1.0]",
+            "plant.coulomb.positive[0]: got -1.0, expected a number >= 0",
+        ),
         ("plant.substeps=0", "plant.substeps: got 0, expected an integer >= 1"),
-        ("observer.projection={kind: box, lower: 1.0, upper: 5.0}",
-         "observer.projection.lower: the box [[1.0, 1.0], [5.0, 5.0]] must contain 0"),
-        ("accommodation.correct_feedforward=maybe",
-         "accommodation.correct_feedforward: got 'maybe', expected true or false"),
-        ("robot.task=xyz",
-         "robot: task: 'xyz' has m=3 axes but the arm has only nv=2 joints"),
+        (
+            "observer.projection={kind: box, lower: 1.0, upper: 5.0}",
+            "observer.projection.lower: the box [[1.0, 1.0], [5.0, 5.0]] must contain 0",
+        ),
+        (
+            "accommodation.correct_feedforward=maybe",
+            "accommodation.correct_feedforward: got 'maybe', expected true or false",
+        ),
+        ("robot.task=xyz", "robot: task: 'xyz' has m=3 axes but the arm has only nv=2 joints"),
     ],
-)  # fmt: skip
+)
 def test_bad_values_name_key_value_and_expectation(tmp_path, assignment, message):
     with pytest.raises(fdi.ConfigError, match=re.escape(message)):
         fdi.load_config(variant(tmp_path, assignment))

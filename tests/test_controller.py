@@ -19,8 +19,10 @@ IDEAL = CONFIGS / "reyes_kelly_ideal.yaml"
 def test_objective_5_on_an_exact_model():
     # exact model, no fault: xi obeys Md xi'' + Kv xi' + Kp xi = 0 (Eqs. 9-11), so a 1 cm
     # step of p_d decays exactly like that second-order system
-    cfg = load_config(IDEAL, ["simulation.horizon=1.0", "trajectory.offset=[0.01, 0.0]",
-                              "interaction={kind: none}"])  # fmt: skip
+    cfg = load_config(
+        IDEAL,
+        ["simulation.horizon=1.0", "trajectory.offset=[0.01, 0.0]", "interaction={kind: none}"],
+    )
     r = fdi.simulate(cfg, "healthy", ideal=True)
     t, xi = r.series["t"], r.series["xi_true"][:, 0]
     md, kp, kv = 2.0, 5000.0, 200.0  # the shipped values: critically damped, wn = 50 rad/s
@@ -96,8 +98,9 @@ def test_singularity_is_damped_and_flagged(reyes_kelly):
     zero2 = np.zeros(2)
     ref = Reference(np.array([0.1, -0.8]), zero2, zero2)
     v = zero2
-    out_far = ctrl.step(np.array([-0.5, 1.5]), v, reyes_kelly.terms(np.array([-0.5, 1.5]), v),
-                        ref, zero2, zero2)  # fmt: skip
+    out_far = ctrl.step(
+        np.array([-0.5, 1.5]), v, reyes_kelly.terms(np.array([-0.5, 1.5]), v), ref, zero2, zero2
+    )
     assert not out_far.singular
     q = np.array([0.2, 1e-4])  # stretched out: J loses rank
     ctrl.reset()
@@ -120,9 +123,16 @@ def test_redundant_arm_meets_the_task_and_the_null_space_leaves_it_alone():
     cfg = load_config(CONFIGS / "reyes_kelly_ideal.yaml")
     from dataclasses import replace
 
-    ctl_cfg = replace(cfg.controller, Md=np.eye(3) * 2.0, Bd=np.eye(3) * 60.0,
-                      Kd=np.eye(3) * 500.0, Kp=np.eye(3) * 5000.0, Kv=np.eye(3) * 200.0,
-                      null_stiffness=20.0, null_damping=5.0)  # fmt: skip
+    ctl_cfg = replace(
+        cfg.controller,
+        Md=np.eye(3) * 2.0,
+        Bd=np.eye(3) * 60.0,
+        Kd=np.eye(3) * 500.0,
+        Kp=np.eye(3) * 5000.0,
+        Kv=np.eye(3) * 200.0,
+        null_stiffness=20.0,
+        null_damping=5.0,
+    )
     rng = np.random.default_rng(16)
     q = robot.random_configuration(rng, margin=0.3)
     v = rng.normal(0, 0.5, robot.nv)

@@ -45,9 +45,12 @@ def _observer(assignments=(), robot=None):
 )
 def test_estimate_stays_in_the_fault_set_under_any_input(projection):
     obs, _robot, cfg = _observer(
-        [f"observer.projection={projection}", "observer.gate=none",
-         "observer.dead_zone={kind: constant, value: 0.0}"]
-    )  # fmt: skip
+        [
+            f"observer.projection={projection}",
+            "observer.gate=none",
+            "observer.dead_zone={kind: constant, value: 0.0}",
+        ]
+    )
     rng = np.random.default_rng(13)
     q, v = cfg.simulation.q0.copy(), np.zeros(2)
     tau, f = np.zeros(2), np.zeros(2)
@@ -93,10 +96,13 @@ def test_estimate_is_frozen_inside_the_dead_zone():
     [
         [],  # Coulomb friction, declared as per-joint torque bounds
         ["plant.mass_scale=1.05", "observer.uncertainty.mass_error=0.05"],
-        ["plant.mass_scale=0.95", "observer.uncertainty.mass_error=0.05",
-         "trajectory={kind: circle, radius: 0.05, frequency: 0.5}"],
+        [
+            "plant.mass_scale=0.95",
+            "observer.uncertainty.mass_error=0.05",
+            "trajectory={kind: circle, radius: 0.05, frequency: 0.5}",
+        ],
     ],
-)  # fmt: skip
+)
 def test_bound_threshold_bounds_the_residual_when_healthy(assignments):
     cfg = load_config(REAL, ["simulation.horizon=4.0", *assignments])
     r = fdi.simulate(cfg, "healthy")
@@ -186,9 +192,14 @@ def test_discrete_observer_matches_fine_step_continuous_integration():
 def test_linear_part_is_exact_at_the_papers_lambda():
     # with adaptation off, the discrete error is the continuous one to rounding
     cfg = load_config(
-        IDEAL, ["simulation.horizon=0.15", "fault.onset=0.1", "observer.gate=none",
-                "observer.gamma=1.0e-9"]
-    )  # fmt: skip
+        IDEAL,
+        [
+            "simulation.horizon=0.15",
+            "fault.onset=0.1",
+            "observer.gate=none",
+            "observer.gamma=1.0e-9",
+        ],
+    )
     s = fdi.simulate(cfg, "fault", ideal=True).series
     _, e_ref = _continuous_reference(
         cfg.robot.build(), cfg.observer, s["q"], s["v"], s["tau"], s["f_measured"], 1e-3

@@ -19,8 +19,20 @@ from .conftest import CONFIGS
 
 REAL = CONFIGS / "reyes_kelly.yaml"
 IDEAL = CONFIGS / "reyes_kelly_ideal.yaml"
-REQUIRED_SERIES = ("t", "q", "v", "tau", "f_true", "f_measured", "fault_true", "w",
-                   "residual", "threshold", "alarm", "xi_true")  # fmt: skip
+REQUIRED_SERIES = (
+    "t",
+    "q",
+    "v",
+    "tau",
+    "f_true",
+    "f_measured",
+    "fault_true",
+    "w",
+    "residual",
+    "threshold",
+    "alarm",
+    "xi_true",
+)
 
 
 def test_plant_rk4_converges_with_substeps():
@@ -77,10 +89,21 @@ def test_every_output_and_figure_is_written(tmp_path, capsys):
     assert set(summary["scenarios"]) == {"healthy", "fault", "accommodated"}
     assert summary["fdi_version"] == fdi.__version__
     for scenario, s in summary["scenarios"].items():
-        for key in ("fault_onset", "detected", "detection_time", "false_alarms", "isolated_axes",
-                    "fault_true_final", "fault_estimate_final", "identification_error_final",
-                    "max_estimate_norm_before_fault", "impedance_error_rms_after_fault",
-                    "impedance_error_final", "wall_time_s", "realtime_factor"):  # fmt: skip
+        for key in (
+            "fault_onset",
+            "detected",
+            "detection_time",
+            "false_alarms",
+            "isolated_axes",
+            "fault_true_final",
+            "fault_estimate_final",
+            "identification_error_final",
+            "max_estimate_norm_before_fault",
+            "impedance_error_rms_after_fault",
+            "impedance_error_final",
+            "wall_time_s",
+            "realtime_factor",
+        ):
             assert key in s, (scenario, key)
         data = np.load(out / f"{scenario}.npz")
         for key in REQUIRED_SERIES:
@@ -93,16 +116,22 @@ def test_every_output_and_figure_is_written(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "line"),
     [
-        (["--set", "observer.gamma=-1.0"],
-         "fdi-sim: error: observer.gamma: got -1.0 with smallest eigenvalue -1, expected a "
-         "positive-definite matrix"),
-        (["--set", "observer.gama=1.0"],
-         "fdi-sim: error: observer.gama: unknown key; did you mean 'gamma'?"),
-        (["--set", "simulation.dt"], "fdi-sim: error: --set: got 'simulation.dt', expected "
-         "key.path=value"),
+        (
+            ["--set", "observer.gamma=-1.0"],
+            "fdi-sim: error: observer.gamma: got -1.0 with smallest eigenvalue -1, expected a "
+            "positive-definite matrix",
+        ),
+        (
+            ["--set", "observer.gama=1.0"],
+            "fdi-sim: error: observer.gama: unknown key; did you mean 'gamma'?",
+        ),
+        (
+            ["--set", "simulation.dt"],
+            "fdi-sim: error: --set: got 'simulation.dt', expected key.path=value",
+        ),
         (["--set", "simulation.dt=[1"], "fdi-sim: error: --set simulation.dt: not valid YAML"),
     ],
-)  # fmt: skip
+)
 def test_bad_set_values_exit_2_with_one_clear_line(argv, line, capsys, tmp_path):
     rc = cli.main(["--robot", str(REAL), "--out", str(tmp_path), *argv])
     err = capsys.readouterr().err
@@ -129,8 +158,9 @@ def test_interrupted_run_keeps_what_finished(tmp_path, monkeypatch):
 
     monkeypatch.setattr(fdi.Plant, "step", interrupting_step)
     out = tmp_path / "run"
-    rc = cli.main(["--robot", str(REAL), "--out", str(out), "--no-plots",
-                   "--set", "simulation.horizon=2.5"])  # fmt: skip
+    rc = cli.main(
+        ["--robot", str(REAL), "--out", str(out), "--no-plots", "--set", "simulation.horizon=2.5"]
+    )
     assert rc == 130
     summary = json.loads((out / "summary.json").read_text())
     assert summary["scenarios"]["healthy"]["completed"] is True
@@ -153,7 +183,8 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
 
 
 def test_divergence_is_a_clear_error():
-    cfg = load_config(IDEAL, ["simulation.horizon=0.5", "simulation.dt=0.05",
-                              "controller.kp=5.0e+6"])  # fmt: skip
+    cfg = load_config(
+        IDEAL, ["simulation.horizon=0.5", "simulation.dt=0.05", "controller.kp=5.0e+6"]
+    )
     with pytest.raises(fdi.SimulationError, match=r"healthy: the state became non-finite at t ="):
         fdi.simulate(cfg, "healthy", ideal=True)
