@@ -91,10 +91,12 @@ class FaultObserver:
         self._tau_bar_scaled = self._tau_bar / (1.0 - delta)
         self._has_f_bar = bool(self._f_bar.any())
         self._uses_bound = "bound" in (cfg.dead_zone.kind, cfg.detection.kind)
+        self._same_bound = cfg.dead_zone.kind == cfg.detection.kind == "bound"
         kinds = {cfg.dead_zone.kind: cfg.dead_zone, cfg.detection.kind: cfg.detection}
         self._paper = kinds.get("paper")  # Eq. (27)'s settings, when either uses it
         self._ungated = cfg.gate == "none"
         self._inv_dt = 1.0 / dt
+        self._euclidean = robot.euclidean
         self.reset()
 
     # -- state -----------------------------------------------------------------------------
@@ -179,7 +181,8 @@ class FaultObserver:
             u_eff = tau - T.J.T @ (f_measured - self.w)  # tau - J^T (f_hat - w)
             d_v = (v - v0) * self._inv_dt - T.Minv @ (u_eff - T.bias)
             u_eff -= T.friction  # what a mass error scales: tau - F v - J^T (f_hat - w)
-            d_q = self.robot.difference(q0, q) * self._inv_dt - 0.5 * (v0 + v)
+            dq = q - q0 if self._euclidean else self.robot.difference(q0, q)
+            d_q = dq * self._inv_dt - 0.5 * (v0 + v)
             int_e = self._int_e0 * self.e_v + self._int_d * d_v
             self.e_q = self._phi_q * self.e_q + self._psi_q * d_q
             self.e_v = self._phi_v * self.e_v + self._psi_v * d_v
@@ -188,15 +191,17 @@ class FaultObserver:
                 eta = self._psi_v * self._eta_bound(T, u_eff)
                 if cfg.dead_zone.kind == "bound":
                     self.eps_dz = self._phi_v * self.eps_dz + eta
-                if cfg.detection.kind == "bound":
-                    self.eps_det = self._phi_v * self.eps_det + eta
+                if cfg.detection.kind == "bound":  # the same filter: share it when both are
+                    self.eps_det = (
+                        self.eps_dz if self._same_bound else self._phi_v * self.eps_det + eta
+                    )
             if self._paper is not None:
                 eta_p = self._eta_paper(v0, self._paper)
                 self._eps_paper = self._phi_min * self._eps_paper + self._psi_min * eta_p
             e_q, e_v = self.e_q, self.e_v
             r = math.sqrt(e_q @ e_q + e_v @ e_v)
-            thr_det = self._threshold(cfg.detection, self.eps_det)
             thr_dz = self._threshold(cfg.dead_zone, self.eps_dz)
+            thr_det = thr_dz if self._same_bound else self._threshold(cfg.detection, self.eps_det)
             if not self.alarm and self.t >= cfg.detection_start and r > thr_det:
                 self.alarm = True
                 self.detection_time = self.t

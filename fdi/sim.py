@@ -127,43 +127,50 @@ def simulate(
     prev_f: np.ndarray | None = None
     done = 0
     start = time.perf_counter()
-    try:
-        for k in range(steps):
-            t = k * dt
-            T = robot.terms(q, v)
-            est = observer.update(q, v, prev_tau, prev_f, T)
-            ref = traj(t)
-            f_true = human(t, T.p, T.J @ v)
-            f_sensor = f_true + noise_std * rng.standard_normal(robot.m) if noisy else f_true
-            f_meas = fault(t, f_sensor) if faulty else f_sensor
-            on = accommodate and (always or est.alarm)
-            f_corr = f_meas - est.w if on else f_meas
-            out = ctrl.step(q, v, T, ref, f_corr, f_corr if correct_ff else f_meas)
-            xi_true = ref.p - T.p - true_filter.p
-            true_filter.step(f_true)
+    # a diverging state overflows in the finiteness check below, which is its purpose
+    with np.errstate(over="ignore", invalid="ignore"):
+        try:
+            for k in range(steps):
+                t = k * dt
+                T = robot.terms(q, v)
+                est = observer.update(q, v, prev_tau, prev_f, T)
+                ref = traj(t)
+                f_true = human(t, T.p, T.J @ v)
+                f_sensor = f_true + noise_std * rng.standard_normal(robot.m) if noisy else f_true
+                f_meas = fault(t, f_sensor) if faulty else f_sensor
+                on = accommodate and (always or est.alarm)
+                f_corr = f_meas - est.w if on else f_meas
+                out = ctrl.step(q, v, T, ref, f_corr, f_corr if correct_ff else f_meas)
+                xi_true = ref.p - T.p - true_filter.p
+                true_filter.step(f_true)
 
-            r_t[k], r_q[k], r_v[k], r_tau[k] = t, q, v, out.tau
-            r_p[k], r_pd[k], r_ft[k], r_fm[k] = T.p, ref.p, f_true, f_meas
-            r_fault[k] = f_meas - f_sensor
-            r_w[k], r_res[k], r_thr[k], r_dz[k] = est.w, est.residual, est.threshold, est.dead_zone
-            r_alarm[k], r_adapt[k], r_exceed[k] = (
-                est.alarm,
-                est.adapting,
-                est.residual > est.threshold,
-            )
-            r_xi[k], r_xit[k], r_sing[k], r_acc[k] = out.xi, xi_true, out.singular, on
-            done = k + 1
-            if k + 1 == steps:
-                break
-            q, v = plant.step(t, q, v, out.tau, dt, human)
-            if not math.isfinite(q.sum() + v.sum()):  # NaN and inf propagate through sums
-                raise SimulationError(
-                    f"{scenario}: the state became non-finite at t = {t + dt:.4f} s "
-                    f"(|tau| max {np.abs(out.tau).max():.3g} N m); lower the gains or dt"
+                r_t[k], r_q[k], r_v[k], r_tau[k] = t, q, v, out.tau
+                r_p[k], r_pd[k], r_ft[k], r_fm[k] = T.p, ref.p, f_true, f_meas
+                r_fault[k] = f_meas - f_sensor
+                r_w[k], r_res[k], r_thr[k], r_dz[k] = (
+                    est.w,
+                    est.residual,
+                    est.threshold,
+                    est.dead_zone,
                 )
-            prev_tau, prev_f = out.tau, f_meas
-    except KeyboardInterrupt:
-        pass
+                r_alarm[k], r_adapt[k], r_exceed[k] = (
+                    est.alarm,
+                    est.adapting,
+                    est.residual > est.threshold,
+                )
+                r_xi[k], r_xit[k], r_sing[k], r_acc[k] = out.xi, xi_true, out.singular, on
+                done = k + 1
+                if k + 1 == steps:
+                    break
+                q, v = plant.step(t, q, v, out.tau, dt, human)
+                if not math.isfinite(q @ q + v @ v):  # NaN and inf propagate; overflow -> inf
+                    raise SimulationError(
+                        f"{scenario}: the state became non-finite at t = {t + dt:.4f} s "
+                        f"(|tau| max {np.abs(out.tau).max():.3g} N m); lower the gains or dt"
+                    )
+                prev_tau, prev_f = out.tau, f_meas
+        except KeyboardInterrupt:
+            pass
     wall = time.perf_counter() - start
     series = {k: a[:done] for k, a in rec.items()}
     result = RunResult(scenario, series, completed=done == steps)
