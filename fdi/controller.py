@@ -86,6 +86,8 @@ class ImpedanceFilter:
     def __init__(self, Md: np.ndarray, Bd: np.ndarray, Kd: np.ndarray, dt: float) -> None:
         m = Md.shape[0]
         self.m = m
+        self.dt = dt  # period [s]
+        self.Md, self.Bd, self.Kd = (np.asarray(x, dtype=float) for x in (Md, Bd, Kd))
         self.Md_inv = np.linalg.inv(Md)
         A = np.zeros((2 * m, 2 * m))  # continuous state matrix of (p_f, dp_f)
         A[:m, m:] = np.eye(m)

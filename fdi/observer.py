@@ -92,6 +92,7 @@ class FaultObserver:
         self._has_f_bar = bool(self._f_bar.any())
         self._uses_bound = "bound" in (cfg.dead_zone.kind, cfg.detection.kind)
         self._same_bound = cfg.dead_zone.kind == cfg.detection.kind == "bound"
+        self._floor = cfg.floor
         kinds = {cfg.dead_zone.kind: cfg.dead_zone, cfg.detection.kind: cfg.detection}
         self._paper = kinds.get("paper")  # Eq. (27)'s settings, when either uses it
         self._ungated = cfg.gate == "none"
@@ -144,7 +145,7 @@ class FaultObserver:
             return cfg.value
         if cfg.kind == "paper":
             return self._eps_paper
-        return math.sqrt(eps @ eps) + self.cfg.floor
+        return math.sqrt(eps @ eps) + self._floor
 
     def _project(self, w: np.ndarray) -> np.ndarray:
         cfg = self.cfg
@@ -200,8 +201,12 @@ class FaultObserver:
                 self._eps_paper = self._phi_min * self._eps_paper + self._psi_min * eta_p
             e_q, e_v = self.e_q, self.e_v
             r = math.sqrt(e_q @ e_q + e_v @ e_v)
-            thr_dz = self._threshold(cfg.dead_zone, self.eps_dz)
-            thr_det = thr_dz if self._same_bound else self._threshold(cfg.detection, self.eps_det)
+            if self._same_bound:
+                eps = self.eps_dz
+                thr_dz = thr_det = math.sqrt(eps @ eps) + self._floor
+            else:
+                thr_dz = self._threshold(cfg.dead_zone, self.eps_dz)
+                thr_det = self._threshold(cfg.detection, self.eps_det)
             if not self.alarm and self.t >= cfg.detection_start and r > thr_det:
                 self.alarm = True
                 self.detection_time = self.t

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+from scipy.signal import cont2discrete, lfilter
 
 from .config import Config
 from .controller import ImpedanceController, ImpedanceFilter
@@ -116,12 +117,11 @@ def simulate(
     rec = _buffers(steps, robot)
     # the recording arrays, bound once: a dict lookup per sample and series adds up
     r_t, r_q, r_v, r_tau, r_p, r_pd = (rec[k] for k in ("t", "q", "v", "tau", "p", "p_d"))
-    r_ft, r_fm, r_fault, r_w = (rec[k] for k in ("f_true", "f_measured", "fault_true", "w"))
-    r_res, r_thr, r_dz, r_xi, r_xit = (
-        rec[k] for k in ("residual", "threshold", "dead_zone", "xi", "xi_true")
-    )
-    r_alarm, r_adapt, r_exceed, r_sing, r_acc = (
-        rec[k] for k in ("alarm", "adapting", "exceed", "singular", "accommodating")
+    r_ft, r_fm, r_w = (rec[k] for k in ("f_true", "f_measured", "w"))
+    r_fs = np.full_like(rec["f_true"], np.nan)  # the healthy reading, for fault_true
+    r_res, r_thr, r_dz, r_xi = (rec[k] for k in ("residual", "threshold", "dead_zone", "xi"))
+    r_alarm, r_adapt, r_sing, r_acc = (
+        rec[k] for k in ("alarm", "adapting", "singular", "accommodating")
     )
     prev_tau: np.ndarray | None = None
     prev_f: np.ndarray | None = None
@@ -141,24 +141,18 @@ def simulate(
                 on = accommodate and (always or est.alarm)
                 f_corr = f_meas - est.w if on else f_meas
                 out = ctrl.step(q, v, T, ref, f_corr, f_corr if correct_ff else f_meas)
-                xi_true = ref.p - T.p - true_filter.p
-                true_filter.step(f_true)
 
                 r_t[k], r_q[k], r_v[k], r_tau[k] = t, q, v, out.tau
                 r_p[k], r_pd[k], r_ft[k], r_fm[k] = T.p, ref.p, f_true, f_meas
-                r_fault[k] = f_meas - f_sensor
+                r_fs[k] = f_sensor
                 r_w[k], r_res[k], r_thr[k], r_dz[k] = (
                     est.w,
                     est.residual,
                     est.threshold,
                     est.dead_zone,
                 )
-                r_alarm[k], r_adapt[k], r_exceed[k] = (
-                    est.alarm,
-                    est.adapting,
-                    est.residual > est.threshold,
-                )
-                r_xi[k], r_xit[k], r_sing[k], r_acc[k] = out.xi, xi_true, out.singular, on
+                r_alarm[k], r_adapt[k] = est.alarm, est.adapting
+                r_xi[k], r_sing[k], r_acc[k] = out.xi, out.singular, on
                 done = k + 1
                 if k + 1 == steps:
                     break
@@ -172,6 +166,14 @@ def simulate(
         except KeyboardInterrupt:
             pass
     wall = time.perf_counter() - start
+    # diagnostics that the loop does not need, from the recorded series in one pass each:
+    # the impedance error against the TRUE force (its own filter, fed f_true), the fault
+    # actually added to the reading, and where the residual exceeded its threshold
+    rec["fault_true"][:done] = rec["f_measured"][:done] - r_fs[:done]
+    rec["xi_true"][:done] = (
+        rec["p_d"][:done] - rec["p"][:done] - _filtered(true_filter, rec["f_true"][:done])
+    )
+    rec["exceed"][:done] = rec["residual"][:done] > rec["threshold"][:done]
     series = {k: a[:done] for k, a in rec.items()}
     result = RunResult(scenario, series, completed=done == steps)
     result.summary = summarize(
@@ -179,6 +181,30 @@ def simulate(
     )
     result.summary["completed"] = result.completed
     return result
+
+
+def _filtered(flt: ImpedanceFilter, f: np.ndarray) -> np.ndarray:
+    """p_f (N, m) of the impedance filter driven by the force series f (N, m), from rest.
+
+    With diagonal Md, Bd, Kd (the usual case) the axes are independent second-order systems
+    and each runs through lfilter, with the same zero-order-hold discretisation as the
+    filter's state (one sample of delay: p_f[k] does not see f[k]); otherwise the state
+    recursion itself.
+    """
+    m = flt.m
+    out = np.empty_like(f)
+    mats = (flt.Md, flt.Bd, flt.Kd)
+    if all(np.count_nonzero(M - np.diag(np.diag(M))) == 0 for M in mats):
+        for i in range(m):
+            md, bd, kd = (float(M[i, i]) for M in mats)
+            b, a, _ = cont2discrete(([1.0], [md, bd, kd]), flt.dt, method="zoh")
+            out[:, i] = lfilter(np.ravel(b), a, f[:, i])
+        return out
+    z = np.zeros(2 * m)
+    for k in range(len(f)):
+        out[k] = z[:m]
+        z = flt.Ad @ z + flt.Bz @ f[k]
+    return out
 
 
 def _axis_names(robot: Robot) -> list[str]:

@@ -151,3 +151,20 @@ def test_redundant_arm_meets_the_task_and_the_null_space_leaves_it_alone():
         np.testing.assert_allclose(a, expected, atol=1e-8)
     # and the posture term does change the joint motion
     assert np.abs(results[0][0] - results[1][0]).max() > 1e-3
+
+
+def test_post_processed_filter_equals_the_state_recursion():
+    from fdi.sim import _filtered
+
+    rng = np.random.default_rng(17)
+    f = rng.normal(0, 10.0, (3000, 2))
+    for Md, Bd, Kd in (
+        (np.diag([2.0, 1.0]), np.diag([60.0, 20.0]), np.diag([500.0, 300.0])),  # lfilter path
+        (np.array([[2.0, 0.3], [0.3, 1.0]]), np.diag([60.0, 20.0]), np.diag([500.0, 300.0])),
+    ):
+        flt = ImpedanceFilter(Md, Bd, Kd, 1e-3)
+        expected = []
+        for fk in f:
+            expected.append(flt.p.copy())
+            flt.step(fk)
+        np.testing.assert_allclose(_filtered(flt, f), np.array(expected), rtol=0, atol=1e-10)
