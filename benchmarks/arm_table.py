@@ -16,14 +16,23 @@ import fdi
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def within_limits(robot: fdi.Robot, q: np.ndarray) -> bool:
+    """Every bounded one-coordinate joint stays within its URDF limits along the run."""
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    for joint in robot.model.joints[1:]:
+        if joint.nq == 1 and np.isfinite(lo[joint.idx_q]) and hi[joint.idx_q] > lo[joint.idx_q]:
+            col = q[:, joint.idx_q]
+            if col.min() < lo[joint.idx_q] - 1e-9 or col.max() > hi[joint.idx_q] + 1e-9:
+                return False
+    return True
+
+
 def row(path: Path, ideal: bool) -> str:
     cfg = fdi.load_config(path)
     robot = cfg.robot.build()
     runs = {sc: fdi.simulate(cfg, sc, ideal=ideal, robot=robot) for sc in fdi.SCENARIOS}
     h, f, a = (runs[s].summary for s in fdi.SCENARIOS)
-    q = runs["accommodated"].series["q"]
-    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    inside = bool(np.all((q >= lo - 1e-9) & (q <= hi + 1e-9))) if robot.nq == robot.nv else None
+    inside = within_limits(robot, runs["accommodated"].series["q"])
     ratio = f["impedance_error_rms_after_fault"] / max(a["impedance_error_rms_after_fault"], 1e-12)
     settle = a["identification_settling_time"]
     delay = a["detection_delay"]

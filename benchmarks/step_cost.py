@@ -80,7 +80,8 @@ class FloorObserver:
         self.i0, self.id = psi[2:], (dt - psi[2:]) / lam[2:]
         self.L = (dt - psi[2:]) / (lam[2:] * dt)
         self.K = (0.5 * dt * dt - (dt - psi[2:]) / lam[2:]) / (lam[2:] * dt)
-        self.G, self.tb, self.dt, self.floor = np.asarray(o.Gamma), o.torque_bound, dt, o.floor
+        self.G, self.tb, self.dt = np.asarray(o.Gamma), o.torque_bound, dt
+        self.floor_dz, self.floor_det = o.dead_zone.floor, o.detection.floor
         self.lo, self.hi = o.lower, o.upper
         self.eq, self.ev, self.eps, self.w = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
         self.prev = None
@@ -98,9 +99,9 @@ class FloorObserver:
             self.ev = self.phv * self.ev + self.psv * dv
             self.eps = self.phv * self.eps + self.psv * (np.abs(Minv) @ self.tb)
             r = math.sqrt(self.eq @ self.eq + self.ev @ self.ev)
-            thr = math.sqrt(self.eps @ self.eps) + self.floor
-            self.alarm |= r > thr
-            if r > thr and self.alarm:
+            eps = math.sqrt(self.eps @ self.eps)
+            self.alarm |= r > eps + self.floor_det
+            if r > eps + self.floor_dz and self.alarm:
                 GJM = self.G @ (J @ Minv)
                 MJt = Minv @ J.T
                 dw = np.linalg.solve(np.eye(2) + GJM @ (self.K[:, None] * MJt), GJM @ ie)

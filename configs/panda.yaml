@@ -9,9 +9,9 @@ robot:
   viscous_friction: urdf         # the URDF's damping, 0.003 N m s/rad
 
 plant:
-  coulomb:                       # declared model: 2 % of each joint's URDF effort limit
-    positive: [1.74, 1.74, 1.74, 1.74, 0.24, 0.24, 0.24]
-    negative: [1.74, 1.74, 1.74, 1.74, 0.24, 0.24, 0.24]
+  coulomb:                       # declared model: 1 % of each joint's URDF effort limit
+    positive: [0.87, 0.87, 0.87, 0.87, 0.12, 0.12, 0.12]
+    negative: [0.87, 0.87, 0.87, 0.87, 0.12, 0.12, 0.12]
     velocity: 0.01
   mass_scale: 1.05               # every link 5 % heavier than the nominal model
   substeps: 1
@@ -26,12 +26,11 @@ controller:
 observer:
   lambda: 300.0                  # every component; lambda dt = 0.3
   gamma: {time_constant: 0.01}   # fdi.gains.design_gamma at the initial posture
-  dead_zone: {kind: bound}
-  detection: {kind: bound}
+  dead_zone: {kind: bound, floor: 1.0e-4, test: componentwise}   # floor: over 3e-5 residual
+  detection: {kind: bound, floor: 1.0e-3, test: componentwise}
   uncertainty:
-    torque_bound: [1.74, 1.74, 1.74, 1.74, 0.24, 0.24, 0.24]   # the declared Coulomb model
+    torque_bound: [0.87, 0.87, 0.87, 0.87, 0.12, 0.12, 0.12]   # the declared Coulomb model
     mass_error: 0.05
-    floor: 1.0e-3
   gate: detection
   projection: {kind: box, lower: -50.0, upper: 50.0}
   isolation: 1.0
@@ -46,7 +45,7 @@ initial:
   q: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # Franka's "ready" posture
   v: 0.0
 
-fault: {kind: bias, onset: 2.0, value: [10.0, 8.0, -6.0]}
+fault: {kind: bias, onset: 2.0, value: [20.0, 16.0, -12.0]}   # docs/arms.md: fault size
 
 simulation: {dt: 1.0e-3, horizon: 10.0, seed: 0}
 

@@ -113,12 +113,17 @@ class ControllerConfig:
 @dataclass(frozen=True)
 class ThresholdConfig:
     """A threshold on ||e_x||: 'constant' (value), 'paper' (Eq. 16 with Eq. 27's levels and
-    the neighbourhood upsilon [rad/s]) or 'bound' (from the declared uncertainty)."""
+    the neighbourhood upsilon [rad/s]) or 'bound' (from the declared uncertainty, plus
+    floor, which covers the sampling residual of the discrete observer). A 'bound' threshold
+    tests the norm ||e_x|| against the norm of the per-component bounds, or, componentwise,
+    every |e_i| against its own bound."""
 
     kind: str
     value: float
     levels: tuple[float, float, float, float]
     upsilon: float
+    floor: float = 0.0
+    componentwise: bool = False
 
 
 @dataclass(frozen=True)
@@ -128,8 +133,7 @@ class ObserverConfig:
     Lambda: diagonal of Lambda, (2n,) [1/s]; Gamma: learning rate, (m, m), given or designed
     from a time constant at the initial posture (fdi.gains.design_gamma).
     torque_bound: declared bound on unknown joint torques, (n,) [N m]; force_bound: on
-    force-sensor noise, (m,) [N]; mass_error: declared relative mass/inertia error;
-    floor: added to a 'bound' threshold, covering discretisation residuals.
+    force-sensor noise, (m,) [N]; mass_error: declared relative mass/inertia error.
     gate: 'detection' (w adapts only after the alarm latched) or 'none' (the paper's).
     projection: 'box' (lower, upper (m,) [N]) or 'ball' (radius [N]).
     isolation: |w_i| above this [N] after the alarm marks axis i faulty.
@@ -143,7 +147,6 @@ class ObserverConfig:
     torque_bound: np.ndarray  # (n,)
     force_bound: np.ndarray  # (m,)
     mass_error: float
-    floor: float
     gate: str
     projection: str
     lower: np.ndarray  # (m,)
@@ -320,8 +323,10 @@ def _threshold(sec: Section) -> ThresholdConfig:
         lv = sec.vector("levels", 4, list(levels), nonneg=True, broadcast=False)
         levels = (float(lv[0]), float(lv[1]), float(lv[2]), float(lv[3]))
         upsilon = sec.number("upsilon", nonneg=True)
+    floor = sec.number("floor", 0.0, nonneg=True) if kind == "bound" else 0.0
+    test = sec.choice("test", ("norm", "componentwise"), "norm") if kind == "bound" else "norm"
     sec.done()
-    return ThresholdConfig(kind, value, levels, upsilon)
+    return ThresholdConfig(kind, value, levels, upsilon, floor, test == "componentwise")
 
 
 def _gamma(sec: Section, robot: Robot, q0: np.ndarray, lambda_v: np.ndarray) -> np.ndarray:
@@ -384,7 +389,6 @@ def _observer(sec: Section, robot: Robot, q0: np.ndarray) -> ObserverConfig:
         torque_bound=unc.vector("torque_bound", n, 0.0, nonneg=True),
         force_bound=unc.vector("force_bound", m, 0.0, nonneg=True),
         mass_error=unc.number("mass_error", 0.0, nonneg=True),
-        floor=unc.number("floor", 0.0, nonneg=True),
         gate=sec.choice("gate", ("detection", "none"), "detection"),
         projection=pkind,
         lower=lower,

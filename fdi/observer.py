@@ -91,8 +91,11 @@ class FaultObserver:
         self._tau_bar_scaled = self._tau_bar / (1.0 - delta)
         self._has_f_bar = bool(self._f_bar.any())
         self._uses_bound = "bound" in (cfg.dead_zone.kind, cfg.detection.kind)
-        self._same_bound = cfg.dead_zone.kind == cfg.detection.kind == "bound"
-        self._floor = cfg.floor
+        self._share_eps = cfg.dead_zone.kind == cfg.detection.kind == "bound"
+        self._same_bound = self._share_eps and (
+            (cfg.dead_zone.floor, cfg.dead_zone.componentwise)
+            == (cfg.detection.floor, cfg.detection.componentwise)
+        )
         kinds = {cfg.dead_zone.kind: cfg.dead_zone, cfg.detection.kind: cfg.detection}
         self._paper = kinds.get("paper")  # Eq. (27)'s settings, when either uses it
         self._ungated = cfg.gate == "none"
@@ -140,12 +143,21 @@ class FaultObserver:
         lv = cfg.levels
         return lv[0] if out1 and out2 else lv[1] if out1 else lv[2] if out2 else lv[3]
 
-    def _threshold(self, cfg: ThresholdConfig, eps: np.ndarray) -> float:
+    def _threshold(self, cfg: ThresholdConfig, eps: np.ndarray, r: float) -> float:
+        """The threshold on r = ||e_x||. A componentwise bound is reported as the norm
+        threshold that r crosses exactly when some |e_i| crosses eps_i + floor."""
         if cfg.kind == "constant":
             return cfg.value
         if cfg.kind == "paper":
             return self._eps_paper
-        return math.sqrt(eps @ eps) + self._floor
+        if not cfg.componentwise:
+            return math.sqrt(eps @ eps) + cfg.floor
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = max(
+                float(np.max(np.abs(self.e_v) / (eps + cfg.floor))),
+                float(np.max(np.abs(self.e_q))) / cfg.floor if cfg.floor > 0 else 0.0,
+            )
+        return r / ratio if ratio > 0 else math.inf
 
     def _project(self, w: np.ndarray) -> np.ndarray:
         cfg = self.cfg
@@ -194,19 +206,17 @@ class FaultObserver:
                     self.eps_dz = self._phi_v * self.eps_dz + eta
                 if cfg.detection.kind == "bound":  # the same filter: share it when both are
                     self.eps_det = (
-                        self.eps_dz if self._same_bound else self._phi_v * self.eps_det + eta
+                        self.eps_dz if self._share_eps else self._phi_v * self.eps_det + eta
                     )
             if self._paper is not None:
                 eta_p = self._eta_paper(v0, self._paper)
                 self._eps_paper = self._phi_min * self._eps_paper + self._psi_min * eta_p
             e_q, e_v = self.e_q, self.e_v
             r = math.sqrt(e_q @ e_q + e_v @ e_v)
-            if self._same_bound:
-                eps = self.eps_dz
-                thr_dz = thr_det = math.sqrt(eps @ eps) + self._floor
-            else:
-                thr_dz = self._threshold(cfg.dead_zone, self.eps_dz)
-                thr_det = self._threshold(cfg.detection, self.eps_det)
+            thr_dz = self._threshold(cfg.dead_zone, self.eps_dz, r)
+            thr_det = (
+                thr_dz if self._same_bound else self._threshold(cfg.detection, self.eps_det, r)
+            )
             if not self.alarm and self.t >= cfg.detection_start and r > thr_det:
                 self.alarm = True
                 self.detection_time = self.t
@@ -227,8 +237,8 @@ class FaultObserver:
                 self.isolated |= np.abs(self.w) > cfg.isolation
         else:
             r = self.residual
-            thr_det = self._threshold(cfg.detection, self.eps_det)
-            thr_dz = self._threshold(cfg.dead_zone, self.eps_dz)
+            thr_det = self._threshold(cfg.detection, self.eps_det, r)
+            thr_dz = self._threshold(cfg.dead_zone, self.eps_dz, r)
         self._prev = (q.copy(), v.copy(), terms)
         return Estimate(
             self.t,

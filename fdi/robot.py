@@ -86,6 +86,14 @@ def _captured_stderr() -> Iterator[list[str]]:
             out.append(tmp.read().decode(errors="replace").strip())
 
 
+def _frame_id(model: pin.Model, name: str) -> int:
+    """The id of frame ``name``; when several frames share it (a fixed joint and its child
+    link, as in Z1's URDF), the body frame, else the first."""
+    ids = [i for i, f in enumerate(model.frames) if f.name == name]
+    bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
+    return (bodies or ids)[0]
+
+
 def _build_urdf(path: Path) -> pin.Model:
     if not path.is_file():
         raise ModelError(f"URDF file not found: {str(path)!r}")
@@ -139,7 +147,7 @@ class Robot:
         self.name = name or model.name
         self.ee_frame = ee_frame
         self.task = task
-        self.frame_id = model.getFrameId(ee_frame)
+        self.frame_id = _frame_id(model, ee_frame)
         self.rows = rows
         self.nq: int = model.nq  # size of a configuration
         self.nv: int = model.nv  # size of a velocity

@@ -7,6 +7,7 @@ import subprocess
 import sys
 import textwrap
 
+import pinocchio as pin
 import pytest
 
 import fdi
@@ -139,3 +140,10 @@ def test_loaders_packaging_state_is_used_when_its_folder_exists(tmp_path, monkey
     monkeypatch.setitem(sys.modules, "example_robot_data.path", path_mod)
     monkeypatch.delenv("FDI_ROBOT_DATA_DIR", raising=False)
     assert robot_data.robot_data_dir() == data
+
+
+def test_frame_name_shared_by_a_joint_and_a_body_picks_the_body():
+    # Z1's URDF names a fixed joint and its child link both "gripperStator"
+    robot = fdi.load_robot("z1", ee_frame="gripperStator")
+    frame = robot.model.frames[robot.frame_id]
+    assert frame.name == "gripperStator" and frame.type == pin.FrameType.BODY

@@ -1,0 +1,51 @@
+# Universal Robots UR5 (example-robot-data), 6 DOF, 3-D translational task: n > m.
+# How each value was chosen: docs/arms.md ("Shipped arms").
+robot:
+  source: ur5
+  ee_frame: tool0
+  task: xyz
+  gravity: [0.0, 0.0, -9.81]
+  viscous_friction: 0.5          # the URDF has none; a small viscous term [N m s/rad]
+
+plant:
+  coulomb:                       # declared model: 1 % of each joint's URDF effort limit
+    positive: [1.5, 1.5, 1.5, 0.28, 0.28, 0.28]
+    negative: [1.5, 1.5, 1.5, 0.28, 0.28, 0.28]
+    velocity: 0.01
+  mass_scale: 1.05               # every link 5 % heavier than the nominal model
+  substeps: 1
+
+controller:
+  impedance: {inertia: 2.0, damping: 60.0, stiffness: 500.0}
+  kp: 5000.0                     # xi dynamics: wn = sqrt(kp / Md) = 50 rad/s,
+  kv: 200.0                      # critically damped: kv = 2 Md wn
+  singularity: {sigma_min: 0.02, damping_max: 0.02}
+  null_space: {stiffness: 25.0, damping: 10.0}   # joint posture = initial posture
+
+observer:
+  lambda: 300.0                  # every component; lambda dt = 0.3
+  gamma: {time_constant: 0.01}   # fdi.gains.design_gamma at the initial posture
+  dead_zone: {kind: bound, floor: 1.0e-4, test: componentwise}   # floor: over 3e-5 residual
+  detection: {kind: bound, floor: 1.0e-3, test: componentwise}
+  uncertainty:
+    torque_bound: [1.5, 1.5, 1.5, 0.28, 0.28, 0.28]   # the declared Coulomb model
+    mass_error: 0.05
+  gate: detection
+  projection: {kind: box, lower: -50.0, upper: 50.0}
+  isolation: 1.0
+
+accommodation: {activation: after_detection, correct_feedforward: true}
+
+interaction: {kind: tanh, amplitude: [20.0, 15.0, -10.0], rate: 0.2}
+
+trajectory: {kind: hold}
+
+initial:
+  q: [0.0, -1.2, 1.6, -1.97, -1.57, 0.0]   # elbow up, tool pointing down
+  v: 0.0
+
+fault: {kind: bias, onset: 2.0, value: [10.0, 8.0, -6.0]}
+
+simulation: {dt: 1.0e-3, horizon: 10.0, seed: 0}
+
+output: {plots: true}
