@@ -15,7 +15,7 @@ from .errors import ConfigError, FdiError, ModelError
 from .results import write_csv, write_json, write_npz
 from .sim import SCENARIOS, RunResult, simulate
 
-__all__ = ["main"]
+__all__ = ["main", "robots_main"]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -121,6 +121,51 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FdiError as exc:
         print(f"fdi-sim: error: {exc}", file=sys.stderr)
         return 1
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.4g}"
+
+
+def robots_main(argv: Sequence[str] | None = None) -> int:
+    """``fdi-robots``: list the loadable arms, or inspect one (name or URDF path)."""
+    from .catalog import arm_report, list_arms  # yourdfpy only here
+
+    p = argparse.ArgumentParser(
+        prog="fdi-robots",
+        description="Without an argument, list the example-robot-data arms fdi loads by "
+        "name. With one (a name or a URDF path), show nq, nv, joints and limits, body "
+        "frames, a suggested end-effector frame, and the problems found in the URDF.",
+    )
+    p.add_argument("arm", nargs="?", help="example-robot-data name or URDF path")
+    args = p.parse_args(argv)
+    if args.arm is None:
+        print(f"{'name':<16} {'ee frame':<24} {'locked joints':<40} urdf")
+        for name, e in list_arms().items():
+            print(f"{name:<16} {e.ee_frame:<24} {', '.join(e.locked_joints) or '-':<40} {e.urdf}")
+        return 0
+    try:
+        rep = arm_report(args.arm)
+    except ModelError as exc:
+        print(f"fdi-robots: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{rep.name}: {rep.urdf}")
+    print(f"nq = {rep.nq}, nv = {rep.nv} (locked: {', '.join(rep.locked_joints) or 'none'})")
+    print(f"suggested ee_frame: {rep.suggested_ee_frame}")
+    print(
+        f"\n{'joint':<28} {'type':<11} {'lower':>9} {'upper':>9} {'effort':>8} "
+        f"{'velocity':>9} {'damping':>8}"
+    )
+    for j in rep.joints:
+        print(
+            f"{j.name:<28} {j.type:<11} {_fmt(j.lower):>9} {_fmt(j.upper):>9} "
+            f"{_fmt(j.effort):>8} {_fmt(j.velocity):>9} {_fmt(j.damping):>8}"
+        )
+    print("\nbody frames: " + ", ".join(rep.body_frames))
+    print("\nproblems: " + ("none" if not rep.problems else ""))
+    for problem in rep.problems:
+        print(f"  - {problem}")
+    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

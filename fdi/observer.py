@@ -150,14 +150,15 @@ class FaultObserver:
             return cfg.value
         if cfg.kind == "paper":
             return self._eps_paper
-        if not cfg.componentwise:
-            return math.sqrt(eps @ eps) + cfg.floor
+        norm_bound = math.sqrt(eps @ eps) + cfg.floor
+        if not cfg.componentwise or r == 0.0:
+            return norm_bound  # at r = 0 every positive threshold is the same test
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = max(
                 float(np.max(np.abs(self.e_v) / (eps + cfg.floor))),
                 float(np.max(np.abs(self.e_q))) / cfg.floor if cfg.floor > 0 else 0.0,
             )
-        return r / ratio if ratio > 0 else math.inf
+        return r / ratio if ratio > 0 else norm_bound
 
     def _project(self, w: np.ndarray) -> np.ndarray:
         cfg = self.cfg

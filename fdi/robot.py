@@ -23,7 +23,7 @@ import pinocchio as pin
 from .errors import ModelError
 from .robot_data import arm_entry, robot_data_dir
 
-__all__ = ["Robot", "Terms", "load_robot", "parse_task"]
+__all__ = ["Robot", "Terms", "default_ee_frame", "load_robot", "parse_task"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _LINEAR = {"x": 0, "y": 1, "z": 2}
@@ -286,6 +286,11 @@ class Robot:
         return Robot(model, self.ee_frame, self.task, self.damping, self.name)
 
 
+def default_ee_frame(model: pin.Model) -> str:
+    """The suggested end effector of a URDF: its last body frame (the tip of the chain)."""
+    return [f.name for f in model.frames if f.type == pin.FrameType.BODY][-1]
+
+
 def _lock(model: pin.Model, locked_joints: Sequence[str]) -> pin.Model:
     if not locked_joints:
         return model
@@ -344,9 +349,5 @@ def load_robot(
             raise ModelError(f"gravity: got {gravity!r}, expected 3 finite numbers [m/s^2]")
         model.gravity.linear = g
     if ee_frame is None:
-        if entry is not None:
-            ee_frame = entry.ee_frame
-        else:
-            bodies = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
-            ee_frame = bodies[-1]
+        ee_frame = entry.ee_frame if entry is not None else default_ee_frame(model)
     return Robot(model, ee_frame, task, viscous_friction, name)

@@ -1,0 +1,138 @@
+"""What arms can be loaded, and what a URDF holds: joints, limits, frames, and its problems.
+
+The URDF is read twice, on purpose. yourdfpy reads the file as written (joint types,
+limits, dynamics, inertials), which is what a person checks. Pinocchio builds the model
+fdi will run (nq, nv, frames, locked joints).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yourdfpy
+
+from .errors import ModelError
+from .robot import default_ee_frame, load_robot
+from .robot_data import ARMS, ArmEntry, arm_entry, robot_data_dir
+
+__all__ = ["ArmReport", "JointInfo", "arm_report", "list_arms"]
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """A moving joint as the URDF writes it. Limits in rad or m; effort in N m or N;
+    velocity in rad/s or m/s; damping in N m s/rad. None where the URDF gives none."""
+
+    name: str
+    type: str
+    lower: float | None
+    upper: float | None
+    effort: float | None
+    velocity: float | None
+    damping: float | None
+
+
+@dataclass(frozen=True)
+class ArmReport:
+    """One arm: its URDF, model sizes after locking, joints, body frames, suggestions and
+    the problems found in the URDF (empty when none)."""
+
+    name: str
+    urdf: str
+    nq: int
+    nv: int
+    locked_joints: tuple[str, ...]
+    joints: tuple[JointInfo, ...]
+    body_frames: tuple[str, ...]
+    suggested_ee_frame: str
+    problems: tuple[str, ...]
+
+
+def _float(x: object) -> float | None:
+    try:
+        return None if x is None else float(x)  # yourdfpy keeps some values as strings
+    except (TypeError, ValueError):
+        return None
+
+
+def _problems(urdf: yourdfpy.URDF) -> list[str]:
+    """Checks that a dynamics user needs: limits on moving joints, physical inertials."""
+    found = []
+    for j in urdf.robot.joints:
+        if j.type in ("revolute", "prismatic"):
+            lim = j.limit
+            if lim is None or lim.lower is None or lim.upper is None:
+                found.append(f"joint {j.name!r}: {j.type} without position limits")
+            elif lim.lower >= lim.upper:
+                found.append(f"joint {j.name!r}: lower limit {lim.lower} >= upper {lim.upper}")
+            if lim is not None and (lim.effort is None or lim.effort <= 0):
+                found.append(f"joint {j.name!r}: effort limit {lim.effort}, expected > 0")
+    for link in urdf.robot.links:
+        inertial = link.inertial
+        if inertial is None:
+            continue
+        inertia = np.asarray(inertial.inertia, dtype=float)
+        mass = inertial.mass or 0.0
+        if mass == 0.0 and not inertia.any():
+            continue  # a massless frame link: valid, and common for tool frames
+        if mass <= 0:
+            found.append(f"link {link.name!r}: mass {inertial.mass}, expected > 0")
+            continue
+        eig = np.linalg.eigvalsh(inertia)
+        if eig.min() <= 0:
+            found.append(f"link {link.name!r}: inertia not positive definite (eigenvalues {eig})")
+        elif 2 * eig.max() > eig.sum() * (1 + 1e-9):  # a + b >= c for the principal moments
+            found.append(f"link {link.name!r}: principal inertias {eig} violate a + b >= c")
+    return found
+
+
+def _resolve(source: str | os.PathLike[str]) -> tuple[str, Path, tuple[str, ...]]:
+    text = os.fspath(source)
+    if text.endswith(".urdf") or "/" in text or os.sep in text:
+        path = Path(text)
+        if not path.is_file():
+            raise ModelError(f"URDF file not found: {text!r}")
+        return path.stem, path, ()
+    entry = arm_entry(text)
+    return text, robot_data_dir() / entry.urdf, entry.locked_joints
+
+
+def arm_report(source: str | os.PathLike[str]) -> ArmReport:
+    """Inspect an example-robot-data arm by name, or any URDF by path."""
+    name, path, locked = _resolve(source)
+    try:
+        urdf = yourdfpy.URDF.load(
+            str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
+        )
+    except Exception as exc:  # yourdfpy raises lxml and its own errors
+        raise ModelError(f"malformed URDF {str(path)!r}: {exc}") from None
+    joints = tuple(
+        JointInfo(
+            j.name,
+            j.type,
+            _float(j.limit.lower) if j.limit else None,
+            _float(j.limit.upper) if j.limit else None,
+            _float(j.limit.effort) if j.limit else None,
+            _float(j.limit.velocity) if j.limit else None,
+            _float(j.dynamics.damping) if j.dynamics else None,
+        )
+        for j in urdf.robot.joints
+        if j.type != "fixed"
+    )
+    entry = ARMS.get(name) if not str(source).endswith(".urdf") else None
+    # a task of 1 axis is always possible: it builds the model without assuming a size
+    robot = load_robot(path if entry is None else name, task="x", locked_joints=locked)
+    bodies = tuple(f.name for f in robot.model.frames if f.type.name == "BODY")
+    suggested = entry.ee_frame if entry else default_ee_frame(robot.model)
+    return ArmReport(
+        name, str(path), robot.nq, robot.nv, tuple(locked), joints, bodies, suggested,
+        tuple(_problems(urdf)),
+    )  # fmt: skip
+
+
+def list_arms() -> dict[str, ArmEntry]:
+    """Every example-robot-data arm that fdi knows by name, with its table row."""
+    return dict(ARMS)

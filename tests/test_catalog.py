@@ -1,0 +1,67 @@
+"""fdi-robots and the URDF inspection behind it."""
+
+from __future__ import annotations
+
+import pytest
+
+import fdi
+from fdi import cli
+from fdi.catalog import arm_report, list_arms
+
+from .conftest import URDF
+
+
+def test_list_names_every_table_arm(capsys):
+    assert cli.robots_main([]) == 0
+    out = capsys.readouterr().out
+    for name in list_arms():
+        assert name in out
+
+
+def test_report_of_the_papers_arm():
+    rep = arm_report(URDF)
+    assert (rep.nq, rep.nv) == (2, 2)
+    assert [j.name for j in rep.joints] == ["joint1", "joint2"]
+    assert rep.joints[0].damping == pytest.approx(2.288)
+    assert rep.joints[1].lower == pytest.approx(-3.14159265)
+    assert rep.suggested_ee_frame == "ee" and "link2" in rep.body_frames
+    assert rep.problems == ()
+
+
+def test_report_of_panda_locks_the_fingers_and_kinova_has_continuous_joints():
+    panda = arm_report("panda")
+    assert (panda.nq, panda.nv) == (7, 7) and panda.suggested_ee_frame == "panda_hand_tcp"
+    assert len(panda.joints) == 9  # the URDF still has the fingers
+    kinova = arm_report("kinova")
+    assert (kinova.nq, kinova.nv) == (9, 6)
+    assert sum(j.type == "continuous" for j in kinova.joints) == 3
+
+
+def test_report_finds_the_problems_a_dynamics_user_needs_to_know(tmp_path):
+    path = tmp_path / "bad.urdf"
+    path.write_text(
+        '<robot name="b"><link name="a"><inertial><mass value="1"/>'
+        '<inertia ixx="1" iyy="1" izz="5" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<link name="c"><inertial><mass value="1"/>'
+        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<joint name="j" type="revolute"><parent link="a"/><child link="c"/><axis xyz="0 0 1"/>'
+        '<limit lower="1" upper="-1" effort="0" velocity="1"/></joint></robot>'
+    )
+    rep = arm_report(path)
+    assert "joint 'j': lower limit 1.0 >= upper -1.0" in rep.problems
+    assert "joint 'j': effort limit 0.0, expected > 0" in rep.problems
+    assert any(p.startswith("link 'a': principal inertias") for p in rep.problems)
+
+
+def test_unknown_arm_exits_2_with_one_line(capsys):
+    assert cli.robots_main(["pandaa"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("fdi-robots: error: unknown example-robot-data robot 'pandaa'")
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_show_prints_limits_and_frames(capsys):
+    assert cli.robots_main(["ur5"]) == 0
+    out = capsys.readouterr().out
+    assert "nq = 6, nv = 6" in out and "shoulder_pan_joint" in out and "tool0" in out
+    assert fdi.load_robot("ur5").ee_frame == "tool0"
