@@ -23,9 +23,9 @@ controller:
   null_space: {stiffness: 25.0, damping: 10.0}   # joint posture = initial posture
 
 observer:
-  lambda: 300.0                  # every component; lambda dt = 0.3
+  lambda: {minimum: 300.0}       # fdi.gains.design_lambda: light joints get more (docs/arms.md)
   gamma: {time_constant: 0.01}   # fdi.gains.design_gamma at the initial posture
-  dead_zone: {kind: bound, floor: 1.0e-4, test: componentwise}   # floor: over 3e-5 residual
+  dead_zone: {kind: constant, value: 0.0}   # gated: adapt freely once the robust alarm latched (docs/arms.md)
   detection: {kind: bound, floor: 1.0e-3, test: componentwise}
   uncertainty:
     torque_bound: [0.4, 0.8, 0.4, 0.2, 0.2, 0.2]   # the declared Coulomb model

@@ -30,7 +30,7 @@ controller:                      # Section 3, Eqs. (9)-(11)
 observer:                        # Section 4.2, Eqs. (13), (16)-(18)
   lambda: [450.0, 200.0, 250.0, 350.0]   # Eq. (29)
   gamma: [18585.0, 10510.0]              # Eq. (29)
-  dead_zone: {kind: bound, floor: 1.0e-4}   # floor: above the sampling residual (3e-5)
+  dead_zone: {kind: bound}
   detection: {kind: bound, floor: 1.0e-3}
   uncertainty:
     torque_bound: [8.049, 1.734]         # the Coulomb magnitudes of Section 5.1 [N m]

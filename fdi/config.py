@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, FdiError
-from .gains import design_gamma
+from .gains import design_gamma, design_lambda
 from .robot import Robot, load_robot
 from .schema import REQUIRED, Section, read_yaml
 
@@ -349,7 +349,17 @@ def _gamma(sec: Section, robot: Robot, q0: np.ndarray, lambda_v: np.ndarray) -> 
     return gamma
 
 
-def _observer(sec: Section, robot: Robot, q0: np.ndarray) -> ObserverConfig:
+def _lambda(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> np.ndarray:
+    """Lambda's diagonal (2n,), given, or designed from ``{minimum: l}`` at the posture."""
+    if not isinstance(sec.raw("lambda"), dict):
+        return np.diag(sec.matrix("lambda", 2 * robot.nv, diagonal=True)).copy()
+    g = sec.section("lambda")
+    lam = design_lambda(robot, q0, g.number("minimum", positive=True), dt)
+    g.done()
+    return lam
+
+
+def _observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> ObserverConfig:
     n, m = robot.nv, robot.m
     dz = _threshold(sec.section("dead_zone"))
     det = _threshold(sec.section("detection"))
@@ -380,7 +390,7 @@ def _observer(sec: Section, robot: Robot, q0: np.ndarray) -> ObserverConfig:
     else:
         radius = proj.number("radius", positive=True)
         lower = upper = np.full(m, np.inf)
-    lam = np.diag(sec.matrix("lambda", 2 * n, diagonal=True)).copy()
+    lam = _lambda(sec, robot, q0, dt)
     cfg = ObserverConfig(
         Lambda=lam,
         Gamma=_gamma(sec, robot, q0, lam[n:]),
@@ -544,7 +554,7 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
         robot=spec,
         plant=_plant(top.section("plant", required=False), n, m),
         controller=_controller(top.section("controller"), n, m),
-        observer=_observer(top.section("observer"), robot, simulation.q0),
+        observer=_observer(top.section("observer"), robot, simulation.q0, simulation.dt),
         accommodation=_accommodation(top.section("accommodation", required=False)),
         interaction=_interaction(top.section("interaction"), m),
         trajectory=_trajectory(top.section("trajectory", required=False), m),

@@ -119,6 +119,7 @@ class FaultObserver:
         self.detection_time: float | None = None
         self.isolated = np.zeros(m, dtype=bool)
         self._prev: tuple[np.ndarray, np.ndarray, Terms] | None = None
+        self._acc_prev: np.ndarray | None = None
 
     @property
     def residual(self) -> float:
@@ -193,7 +194,8 @@ class FaultObserver:
             q0, v0, T = prev
             # model prediction of the state rate over the period, Eq. (13) with w held
             u_eff = tau - T.J.T @ (f_measured - self.w)  # tau - J^T (f_hat - w)
-            d_v = (v - v0) * self._inv_dt - T.Minv @ (u_eff - T.bias)
+            acc = T.Minv @ (u_eff - T.bias)  # the model's acceleration over the period
+            d_v = (v - v0) * self._inv_dt - acc
             u_eff -= T.friction  # what a mass error scales: tau - F v - J^T (f_hat - w)
             dq = q - q0 if self._euclidean else self.robot.difference(q0, q)
             d_q = dq * self._inv_dt - 0.5 * (v0 + v)
@@ -202,7 +204,13 @@ class FaultObserver:
             self.e_v = self._phi_v * self.e_v + self._psi_v * d_v
             # thresholds (16): exact discrete filters of the bounds, held over the period
             if self._uses_bound:
-                eta = self._psi_v * self._eta_bound(T, u_eff)
+                eta = self._eta_bound(T, u_eff)
+                # sampling: the true acceleration moves within the period while the model's is
+                # held; half its change over the last period bounds that to first order
+                if self._acc_prev is not None:
+                    eta += 0.5 * np.abs(acc - self._acc_prev)
+                self._acc_prev = acc
+                eta *= self._psi_v
                 if cfg.dead_zone.kind == "bound":
                     self.eps_dz = self._phi_v * self.eps_dz + eta
                 if cfg.detection.kind == "bound":  # the same filter: share it when both are
