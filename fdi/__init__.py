@@ -11,6 +11,7 @@ from .controller import (
     SaturatingPotential,
 )
 from .errors import ConfigError, FdiError, ModelError
+from .gains import design_gamma, design_lambda, estimation_sensitivity, implied_time_constants
 from .observer import Estimate, FaultObserver
 from .plant import Plant
 from .robot import Robot, Terms, load_robot
@@ -37,6 +38,10 @@ __all__ = [
     "SimulationError",
     "Terms",
     "__version__",
+    "design_gamma",
+    "design_lambda",
+    "estimation_sensitivity",
+    "implied_time_constants",
     "load_config",
     "load_robot",
     "simulate",

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .config import ObserverConfig, ThresholdConfig
+from .errors import ConfigError
 from .robot import Robot, Terms
 
 __all__ = ["Estimate", "FaultObserver"]
@@ -60,7 +61,7 @@ class FaultObserver:
     def __init__(self, robot: Robot, cfg: ObserverConfig, dt: float) -> None:
         n, m = robot.nv, robot.m
         if cfg.Lambda.shape != (2 * n,) or cfg.Gamma.shape != (m, m):
-            raise ValueError(
+            raise ConfigError(
                 f"observer gains: Lambda {cfg.Lambda.shape} and Gamma {cfg.Gamma.shape} do not "
                 f"fit n={n}, m={m}; expected ({2 * n},) and ({m}, {m})"
             )
@@ -72,7 +73,6 @@ class FaultObserver:
         self._phi_q, self._phi_v = phi[:n], phi[n:]
         self._psi_q, self._psi_v = psi[:n], psi[n:]
         # integral over the period of e(t) = Phi(t) e0 + Psi(t) d: Psi e0 + Lambda^-1 (dt - Psi) d
-        self._int_e0 = psi[n:]
         self._int_d = (dt - psi[n:]) / lam[n:]
         # a linear ramp of w over the period, Delta w t / dt, moves e_v by -L (M^-1 J^T Delta w)
         # at the period's end and its integral by -K (M^-1 J^T Delta w); exact, per component
@@ -199,7 +199,7 @@ class FaultObserver:
             u_eff -= T.friction  # what a mass error scales: tau - F v - J^T (f_hat - w)
             dq = q - q0 if self._euclidean else self.robot.difference(q0, q)
             d_q = dq * self._inv_dt - 0.5 * (v0 + v)
-            int_e = self._int_e0 * self.e_v + self._int_d * d_v
+            int_e = self._psi_v * self.e_v + self._int_d * d_v
             self.e_q = self._phi_q * self.e_q + self._psi_q * d_q
             self.e_v = self._phi_v * self.e_v + self._psi_v * d_v
             # thresholds (16): exact discrete filters of the bounds, held over the period
@@ -234,8 +234,9 @@ class FaultObserver:
                 # (17): w' = -Gamma h^T D(e) = Gamma J M^-1 D_v(e), integrated over the period.
                 # w's own ramp during the period feeds back through e (the coupling of (19)):
                 # solve for it, linearly implicit, so the step stays accurate at large Gamma.
-                GJM = self._Gamma @ (T.J @ T.Minv)  # (m, n)
-                MJt = T.Minv @ T.J.T  # (n, m)
+                JM = T.J @ T.Minv  # (m, n)
+                GJM = self._Gamma @ JM
+                MJt = JM.T  # M^-1 J^T, M^-1 being symmetric
                 A = self._eye_m + GJM @ (self._ramp_K[:, None] * MJt)
                 dw = lapack.dgesv(A, GJM @ int_e)[2]  # np.linalg.solve costs 3x more here
                 w_new = self._project(self.w + dw)

@@ -56,10 +56,8 @@ class Plant:
 
     def friction(self, v: np.ndarray) -> np.ndarray:
         """Viscous plus Coulomb friction torque (n,) [N m]."""
-        if not self._coulomb:
-            return self.robot.damping * v
-        s = np.tanh(v * self._inv_vc)
-        return (self._mean + self._half_diff * s) * s + self.robot.damping * v
+        viscous = self.robot.damping * v
+        return viscous + self.coulomb(v) if self._coulomb else viscous
 
     def acceleration(
         self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force: ForceFn

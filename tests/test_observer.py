@@ -205,3 +205,12 @@ def test_linear_part_is_exact_at_the_papers_lambda():
         cfg.robot.build(), cfg.observer, s["q"], s["v"], s["tau"], s["f_measured"], 1e-3
     )
     np.testing.assert_allclose(s["residual"], np.linalg.norm(e_ref, axis=1), rtol=0, atol=1e-9)
+
+
+def test_gains_of_the_wrong_shape_are_a_config_error():
+    from dataclasses import replace
+
+    cfg = load_config(REAL)
+    bad = replace(cfg.observer, Lambda=np.ones(3))
+    with pytest.raises(fdi.ConfigError, match=r"observer gains: Lambda \(3,\) and Gamma"):
+        fdi.FaultObserver(cfg.robot.build(), bad, 1e-3)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 
+import pytest
+
 from .conftest import ROOT
 
 
@@ -18,3 +20,34 @@ def test_readme_python_example_runs(monkeypatch, capsys):
     assert estimate.alarm is False and estimate.residual == 0.0  # first sample: xhat = x
     detection_time, _w = capsys.readouterr().out.split(" ", 1)
     assert 2.0 < float(detection_time) < 2.2
+
+
+def test_arms_worked_example_runs_and_gives_the_documented_numbers(tmp_path, monkeypatch):
+    import shutil
+
+    import numpy as np
+
+    from fdi.robot_data import robot_data_dir
+
+    (tmp_path / "my_robots").mkdir()
+    shutil.copy(robot_data_dir() / "ur_description/urdf/ur5_robot.urdf", tmp_path / "my_robots")
+    monkeypatch.chdir(tmp_path)
+    text = (ROOT / "docs" / "arms.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 2
+    namespace: dict[str, object] = {}
+    for block in blocks:
+        code = "\n".join(
+            line[3:] if line.startswith("   ") else line for line in block.splitlines()
+        )
+        exec(compile(code, "docs/arms.md", "exec"), namespace)
+    T, lam, S = namespace["T"], namespace["lam"], namespace["S"]
+    np.testing.assert_allclose(
+        np.linalg.svd(T.J, compute_uv=False), [0.768, 0.627, 0.29], atol=5e-3
+    )
+    np.testing.assert_allclose(lam[6:], [358, 300, 1111, 300, 300, 358], atol=1.0)
+    assert np.linalg.cond(S) == pytest.approx(3.8, abs=0.05)
+    tc = namespace["implied_time_constants"](
+        namespace["robot"], namespace["q0"], lam[6:], namespace["G"]
+    )
+    np.testing.assert_allclose(tc, [0.0119, 0.0113, 0.0105], atol=1e-4)
