@@ -547,6 +547,16 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
     if viscous is not None:
         spec = replace(spec, viscous_friction=viscous)
     out = top.section("output", required=False)
+    trajectory = _trajectory(top.section("trajectory", required=False), m)
+    rot = robot.angular
+    if rot.size and (
+        np.any(trajectory.amplitude[rot] != 0) or (trajectory.kind == "circle" and np.any(rot < 2))
+    ):
+        raise ConfigError(
+            f"trajectory: rotation entries {rot.tolist()} of task {spec.task!r} are held "
+            "(R_d = exp3(offset) R0); expected zero amplitude there and circle axes that "
+            "are translations"
+        )
     simulation = _simulation(top.section("simulation"), top.section("initial"), robot)
     cfg = Config(
         name=name,
@@ -557,7 +567,7 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
         observer=_observer(top.section("observer"), robot, simulation.q0, simulation.dt),
         accommodation=_accommodation(top.section("accommodation", required=False)),
         interaction=_interaction(top.section("interaction"), m),
-        trajectory=_trajectory(top.section("trajectory", required=False), m),
+        trajectory=trajectory,
         fault=_fault(top.section("fault"), m),
         simulation=simulation,
         out_dir=out.string("dir", None),

@@ -131,6 +131,7 @@ class ControlOutput(NamedTuple):
     sigma_min: float  # smallest singular value of J [m]
     singular: bool  # damping was applied
     saturated: bool  # the torque limit clipped tau
+    error: np.ndarray  # (m,) p_d - p (rotations: log3(R_d R^T)), before the filter [m, rad]
 
 
 class ImpedanceController:
@@ -161,6 +162,7 @@ class ImpedanceController:
         self._MdKv = self.Md_inv @ cfg.Kv
         self.posture = np.array(posture, dtype=float)
         self._m = robot.m
+        self._rot = bool(robot.angular.size)  # rotation entries: errors on SO(3)
         self.redundant = robot.nv > robot.m
         self._eye = np.eye(robot.nv)
 
@@ -186,7 +188,10 @@ class ImpedanceController:
         J = terms.J
         m = self._m
         z = flt.z
-        xi = ref.p - terms.p - z[:m]  # Eq. (6)
+        error = (
+            self.robot.task_error(ref.p, ref.R, terms.p, terms.R) if self._rot else ref.p - terms.p
+        )
+        xi = error - z[:m]  # Eq. (6)
         dxi = ref.dp - J @ v - z[m:]  # Eq. (7)
         # Eq. (10): a = ddp_d - ddp_f + Md^-1 [grad U(xi) + Kv dxi]
         a = ref.ddp - flt.ddp(f_filter) + self.Md_inv @ self.potential.gradient(xi)
@@ -217,4 +222,4 @@ class ImpedanceController:
             saturated = bool(np.any(clipped != tau))
             tau = clipped
         flt.step(f_filter)
-        return ControlOutput(tau, xi, dxi, smin, singular, saturated)
+        return ControlOutput(tau, xi, dxi, smin, singular, saturated, error)

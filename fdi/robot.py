@@ -27,6 +27,7 @@ __all__ = ["Robot", "Terms", "default_ee_frame", "load_robot", "parse_task"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _LINEAR = {"x": 0, "y": 1, "z": 2}
+_ANGULAR = {"r": 3, "p": 4, "y": 5}  # rotation about the world x, y, z axes
 _TASK_RE = re.compile(r"^(x?y?z?)(r?p?y?)$")
 
 
@@ -41,17 +42,19 @@ class Terms(NamedTuple):
     nle: np.ndarray  # (nv,) C(q, v) v + g(q) [N m or N]
     friction: np.ndarray  # (nv,) viscous friction F v [N m or N]
     bias: np.ndarray  # (nv,) nle + F v: every velocity and gravity term of Eq. (1)
-    p: np.ndarray  # (m,) end-effector position along the task axes [m]
+    p: np.ndarray  # (m,) task coordinates: position [m]; log3(R) entries for rotations [rad]
     J: np.ndarray  # (m, nv) task Jacobian, world-aligned
     Jdot_v: np.ndarray  # (m,) dJ/dt v, the velocity-product acceleration [m/s^2]
+    R: np.ndarray  # (3, 3) end-effector orientation in the world frame
 
 
 def parse_task(task: str) -> tuple[int, ...]:
     """Rows of the 6-D world-aligned frame Jacobian selected by a task string.
 
-    Linear axes come first, from ``x``, ``y``, ``z`` in that order; orientation axes
-    (``r``, ``p``, ``y``, rows 3 to 5) may follow, as in ``"xyzrpy"``. Orientation axes are
-    reserved: the position-only task layer raises for them until orientation errors land.
+    Linear axes come first, from ``x``, ``y``, ``z`` in that order (rows 0 to 2);
+    orientation axes follow, from ``r``, ``p``, ``y``: rotation about the world x, y and z
+    axes (rows 3 to 5), as in ``"xyzrpy"`` or ``"xyy"`` (x, y and rotation about z). The
+    orientation error is the log map of the rotation error, not a difference of angles.
     """
     match = _TASK_RE.match(task) if isinstance(task, str) else None
     if not task or match is None:
@@ -60,12 +63,7 @@ def parse_task(task: str) -> tuple[int, ...]:
             "'xyz'), optionally followed by orientation axes from 'rpy'"
         )
     linear, angular = match.groups()
-    if angular:
-        raise ModelError(
-            f"task: got {task!r}; orientation axes ({angular!r}) are not supported yet, "
-            "expected only linear axes from 'xyz'"
-        )
-    return tuple(_LINEAR[a] for a in linear)
+    return tuple(_LINEAR[a] for a in linear) + tuple(_ANGULAR[a] for a in angular)
 
 
 @contextlib.contextmanager
@@ -153,6 +151,11 @@ class Robot:
         self.nv: int = model.nv  # size of a velocity
         self.m: int = len(rows)  # task dimension
         self._rows = np.array(rows, dtype=int)  # fancy index: always returns a copy
+        # (task index, world axis) of each rotation entry of the task, (k, 2)
+        self.rotations = np.array(
+            [(i, r - 3) for i, r in enumerate(rows) if r >= 3], dtype=int
+        ).reshape(-1, 2)
+        self.angular = self.rotations[:, 0]
         self.damping = damping  # (nv,) diagonal of F [N m s/rad]
         self._zero_v = np.zeros(model.nv)
         # revolute and prismatic joints only: the configuration space is a vector space,
@@ -195,10 +198,33 @@ class Robot:
         return pin.aba(self.model, self.data, q, v, tau).copy()  # aba returns data.ddq
 
     # -- kinematics -----------------------------------------------------------------------
+    def _coordinates(self, placement: pin.SE3) -> np.ndarray:
+        """Task coordinates (m,): the position, and log3(R) for rotation entries."""
+        if not self.angular.size:
+            return placement.translation[self._rows]
+        return np.concatenate([placement.translation, pin.log3(placement.rotation)])[self._rows]
+
     def ee_position(self, q: np.ndarray) -> np.ndarray:
-        """End-effector position along the task axes, (m,) [m]."""
+        """End-effector task coordinates, (m,): position [m]; for rotation entries, the
+        components of log3(R) [rad], for display only: errors use ``task_error``."""
         pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.frame_id].translation[self._rows]
+        return self._coordinates(self.data.oMf[self.frame_id])
+
+    def ee_rotation(self, q: np.ndarray) -> np.ndarray:
+        """End-effector orientation R (3, 3) in the world frame."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.frame_id].rotation.copy()
+
+    def task_error(
+        self, p_d: np.ndarray, R_d: np.ndarray | None, p: np.ndarray, R: np.ndarray
+    ) -> np.ndarray:
+        """p_d - p on translation entries; on rotation entries, the components of
+        log3(R_d R^T), the world-frame rotation vector that takes R to R_d [rad]. (m,)"""
+        error = p_d - p
+        if self.angular.size:
+            assert R_d is not None, "a rotation task needs a desired orientation"
+            error[self.angular] = pin.log3(R_d @ R.T)[self.rotations[:, 1]]
+        return error
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Task Jacobian dp/dq in the world-aligned frame, (m, nv)."""
@@ -217,7 +243,7 @@ class Robot:
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacement(model, data, fid)
         J = pin.getFrameJacobian(model, data, fid, _LWA)[self._rows, :]
-        return data.oMf[fid].translation[self._rows], J
+        return self._coordinates(data.oMf[fid]), J
 
     def terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
         """All the terms of one control step, each computed once."""
@@ -228,12 +254,14 @@ class Robot:
         pin.updateFramePlacement(model, data, fid)
         jdv = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector[rows]
         J = pin.getFrameJacobian(model, data, fid, _LWA)[rows, :]
-        p = data.oMf[fid].translation[rows]
+        placement = data.oMf[fid]
+        p = self._coordinates(placement)
+        R = placement.rotation.copy()
         M = data.M.copy()
         nle = data.nle.copy()
         Minv = pin.computeMinverse(model, data, q).copy()
         friction = self.damping * v
-        return Terms(M, Minv, nle, friction, nle + friction, p, J, jdv)
+        return Terms(M, Minv, nle, friction, nle + friction, p, J, jdv, R)
 
     # -- configurations -------------------------------------------------------------------
     def integrate(self, q: np.ndarray, v: np.ndarray, dt: float = 1.0) -> np.ndarray:

@@ -65,6 +65,7 @@ def _buffers(steps: int, robot: Robot) -> dict[str, np.ndarray]:
         "dead_zone": (),
         "xi": (m,),
         "xi_true": (m,),
+        "task_error": (m,),
     }
     out = {k: np.full((steps, *s), np.nan) for k, s in shapes.items()}
     for k in ("alarm", "exceed", "adapting", "singular", "accommodating"):
@@ -100,7 +101,7 @@ def simulate(
 
     q, v = sim.q0.copy(), sim.v0.copy()
     p0 = robot.ee_position(q)
-    traj = Trajectory(cfg.trajectory, p0)
+    traj = Trajectory(cfg.trajectory, p0, robot.ee_rotation(q), robot.rotations)
     human = Interaction(cfg.interaction, p0)
     plant.time_only_force = not human.depends_on_state
     fault = SensorFault(cfg.fault, rng, dt)
@@ -119,7 +120,9 @@ def simulate(
     r_t, r_q, r_v, r_tau, r_p, r_pd = (rec[k] for k in ("t", "q", "v", "tau", "p", "p_d"))
     r_ft, r_fm, r_w = (rec[k] for k in ("f_true", "f_measured", "w"))
     r_fs = np.full_like(rec["f_true"], np.nan)  # the healthy reading, for fault_true
-    r_res, r_thr, r_dz, r_xi = (rec[k] for k in ("residual", "threshold", "dead_zone", "xi"))
+    r_res, r_thr, r_dz, r_xi, r_err = (
+        rec[k] for k in ("residual", "threshold", "dead_zone", "xi", "task_error")
+    )
     r_alarm, r_adapt, r_sing, r_acc = (
         rec[k] for k in ("alarm", "adapting", "singular", "accommodating")
     )
@@ -152,7 +155,7 @@ def simulate(
                     est.dead_zone,
                 )
                 r_alarm[k], r_adapt[k] = est.alarm, est.adapting
-                r_xi[k], r_sing[k], r_acc[k] = out.xi, out.singular, on
+                r_xi[k], r_err[k], r_sing[k], r_acc[k] = out.xi, out.error, out.singular, on
                 done = k + 1
                 if k + 1 == steps:
                     break
@@ -170,9 +173,7 @@ def simulate(
     # the impedance error against the TRUE force (its own filter, fed f_true), the fault
     # actually added to the reading, and where the residual exceeded its threshold
     rec["fault_true"][:done] = rec["f_measured"][:done] - r_fs[:done]
-    rec["xi_true"][:done] = (
-        rec["p_d"][:done] - rec["p"][:done] - _filtered(true_filter, rec["f_true"][:done])
-    )
+    rec["xi_true"][:done] = rec["task_error"][:done] - _filtered(true_filter, rec["f_true"][:done])
     rec["exceed"][:done] = rec["residual"][:done] > rec["threshold"][:done]
     series = {k: a[:done] for k, a in rec.items()}
     result = RunResult(scenario, series, completed=done == steps)
@@ -208,7 +209,7 @@ def _filtered(flt: ImpedanceFilter, f: np.ndarray) -> np.ndarray:
 
 
 def _axis_names(robot: Robot) -> list[str]:
-    return ["xyz"[r] for r in robot.rows]
+    return [("x", "y", "z", "rx", "ry", "rz")[r] for r in robot.rows]
 
 
 def summarize(

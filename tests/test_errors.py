@@ -76,9 +76,13 @@ def test_malformed_task(task):
         fdi.load_robot(URDF, task=task)
 
 
-def test_orientation_axes_are_reserved():
-    with pytest.raises(fdi.ModelError, match="orientation axes \\('rpy'\\) are not supported"):
-        fdi.load_robot("ur5", task="xyzrpy")
+def test_orientation_axes_follow_the_linear_ones():
+    from fdi.robot import parse_task
+
+    assert parse_task("xyzrpy") == (0, 1, 2, 3, 4, 5)
+    assert parse_task("xyy") == (0, 1, 5)  # x, y and the rotation about z: planar pose
+    assert parse_task("rpy") == (3, 4, 5)
+    assert fdi.load_robot("ur5", task="xyzrpy").m == 6
 
 
 def test_unknown_robot_name_lists_the_valid_ones():
