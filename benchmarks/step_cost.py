@@ -200,18 +200,25 @@ def main() -> None:
         print(f"{piece:<32} {t_floor:>12.1f} {t_rk:>10.1f} {t_rk / t_floor:>6.2f} {t_p:>10.1f}")
 
     print("\nreal-time factor of the paper's three 10 s runs (healthy, fault, accommodated)")
+    print(f"  {'config':<24} {'separately':>11} {'fdi-sim (shared prefix)':>24}")
     for name, path, ideal in (
         ("reyes_kelly.yaml", PAPER, False),
         ("reyes_kelly_ideal.yaml", ROOT / "configs" / "reyes_kelly_ideal.yaml", True),
     ):
         c = load_config(path)
-        best = 0.0
+        robot = c.robot.build()
+        sim_time = 3 * c.simulation.horizon
+        best_sep = best_all = 0.0
         for _ in range(max(1, args.repeat // 2)):
             t0 = time.perf_counter()
             for sc in fdi.SCENARIOS:
-                fdi.simulate(c, sc, ideal=ideal)
-            best = max(best, 3 * c.simulation.horizon / (time.perf_counter() - t0))
-        print(f"  {name:<24} {best:5.1f}x real time (best of {max(1, args.repeat // 2)})")
+                fdi.simulate(c, sc, ideal=ideal, robot=robot)
+            best_sep = max(best_sep, sim_time / (time.perf_counter() - t0))
+            t0 = time.perf_counter()
+            for _r in fdi.simulate_all(c, ideal=ideal, robot=robot):
+                pass
+            best_all = max(best_all, sim_time / (time.perf_counter() - t0))
+        print(f"  {name:<24} {best_sep:>10.1f}x {best_all:>23.1f}x")
     t0 = time.perf_counter()
     for sc in fdi.SCENARIOS:
         fdi.simulate(pcfg, sc, robot=panda)

@@ -15,7 +15,7 @@ from .gains import design_gamma, design_lambda, estimation_sensitivity, implied_
 from .observer import Estimate, FaultObserver
 from .plant import Plant
 from .robot import Robot, Terms, load_robot
-from .sim import SCENARIOS, RunResult, SimulationError, simulate
+from .sim import SCENARIOS, RunResult, SimulationError, simulate, simulate_all
 
 __version__ = "0.1.0"
 
@@ -45,4 +45,5 @@ __all__ = [
     "load_config",
     "load_robot",
     "simulate",
+    "simulate_all",
 ]

@@ -13,7 +13,7 @@ from . import __version__
 from .config import Config, load_config
 from .errors import ConfigError, FdiError, ModelError
 from .results import write_csv, write_json, write_npz
-from .sim import SCENARIOS, RunResult, simulate
+from .sim import SCENARIOS, RunResult, simulate_all
 
 __all__ = ["main", "robots_main"]
 
@@ -83,8 +83,8 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
     }
     results: dict[str, RunResult] = {}
     print(HEADER)
-    for name in names:
-        r = simulate(cfg, name, ideal=args.ideal, robot=robot)
+    for r in simulate_all(cfg, names, ideal=args.ideal, robot=robot):
+        name = r.name
         results[name] = r
         write_npz(out / f"{name}.npz", r.series)
         write_csv(out / f"{name}.csv", r.series)

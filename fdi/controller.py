@@ -16,6 +16,7 @@ and damping acceleration is added in the null space of J, so it does not disturb
 
 from __future__ import annotations
 
+import copy
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -168,6 +169,13 @@ class ImpedanceController:
 
     def reset(self) -> None:
         self.filter.reset()
+
+    def copy(self) -> ImpedanceController:
+        """An independent controller in the same state (its impedance filter's state)."""
+        new = copy.copy(self)
+        new.filter = copy.copy(self.filter)
+        new.filter.z = self.filter.z.copy()
+        return new
 
     def step(
         self,

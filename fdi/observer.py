@@ -22,6 +22,7 @@ period that just ended, so it needs nothing from the future and fits a 1 kHz loo
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import NamedTuple
 
@@ -120,6 +121,13 @@ class FaultObserver:
         self.isolated = np.zeros(m, dtype=bool)
         self._prev: tuple[np.ndarray, np.ndarray, Terms] | None = None
         self._acc_prev: np.ndarray | None = None
+
+    def copy(self) -> FaultObserver:
+        """An independent observer in the same state (it shares only robot and config)."""
+        new = copy.copy(self)
+        for name in ("w", "e_q", "e_v", "eps_dz", "eps_det", "isolated"):
+            setattr(new, name, getattr(self, name).copy())
+        return new
 
     @property
     def residual(self) -> float:

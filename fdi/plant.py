@@ -19,6 +19,22 @@ from .robot import Robot
 
 __all__ = ["Plant"]
 
+
+def _friction(
+    damping: np.ndarray, mean: np.ndarray, half: np.ndarray, inv_vc: float, coulomb: bool
+) -> Callable[[np.ndarray], np.ndarray]:
+    """F v + (mean + half s) s with s = tanh(v / v_c): viscous plus regularised Coulomb."""
+    if not coulomb:
+        return lambda v: damping * v
+    tanh = np.tanh
+
+    def friction(v: np.ndarray) -> np.ndarray:
+        s = tanh(v * inv_vc)
+        return (mean + half * s) * s + damping * v
+
+    return friction
+
+
 ForceFn = Callable[[float, np.ndarray, np.ndarray], np.ndarray]  # (t, p, dp) -> f_ext (m,)
 
 
@@ -45,19 +61,16 @@ class Plant:
         self._half_diff = 0.5 * (fpos - fneg)
         self._coulomb = bool(fpos.any() or fneg.any())
         self._inv_vc = 1.0 / cfg.coulomb_velocity
+        # viscous plus Coulomb friction torque (n,) [N m], as one function with its constants
+        # bound: the plant calls it four times per period
+        self.friction = _friction(
+            self.robot.damping, self._mean, self._half_diff, self._inv_vc, self._coulomb
+        )
         self.time_only_force = True  # set by the caller for state-dependent forces
 
     def coulomb(self, v: np.ndarray) -> np.ndarray:
         """Coulomb friction torque (n,) [N m]; it opposes v and enters on the left of Eq. (1)."""
-        if not self._coulomb:
-            return np.zeros_like(v)
-        s = np.tanh(v * self._inv_vc)
-        return (self._mean + self._half_diff * s) * s
-
-    def friction(self, v: np.ndarray) -> np.ndarray:
-        """Viscous plus Coulomb friction torque (n,) [N m]."""
-        viscous = self.robot.damping * v
-        return viscous + self.coulomb(v) if self._coulomb else viscous
+        return self.friction(v) - self.robot.damping * v
 
     def acceleration(
         self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force: ForceFn

@@ -9,8 +9,10 @@ period that just ended; the controller computes the torque; the plant integrates
 
 from __future__ import annotations
 
+import copy
 import math
 import time
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -27,7 +29,7 @@ from .plant import Plant
 from .robot import Robot
 from .trajectory import Trajectory
 
-__all__ = ["SCENARIOS", "RunResult", "SimulationError", "simulate", "summarize"]
+__all__ = ["SCENARIOS", "RunResult", "SimulationError", "simulate", "simulate_all", "summarize"]
 
 SCENARIOS = ("healthy", "fault", "accommodated")
 
@@ -73,6 +75,141 @@ def _buffers(steps: int, robot: Robot) -> dict[str, np.ndarray]:
     return out
 
 
+class _Run:
+    """One scenario's closed loop, advanced sample by sample. ``fork`` copies its state, so
+    runs that agree up to a sample can share the work up to it (``simulate_all``)."""
+
+    def __init__(self, cfg: Config, scenario: str, ideal: bool, robot: Robot) -> None:
+        if scenario not in SCENARIOS:
+            raise FdiError(f"scenario: got {scenario!r}, expected one of {', '.join(SCENARIOS)}")
+        self.cfg, self.robot, self.scenario = cfg, robot, scenario
+        sim = cfg.simulation
+        self.dt = sim.dt
+        self.steps = round(sim.horizon / sim.dt) + 1
+        self.rng = np.random.default_rng(sim.seed)
+        self.plant = Plant(robot, cfg.plant, ideal=ideal)
+        self.noise_std = np.zeros(robot.m) if ideal else np.asarray(cfg.plant.force_noise_std)
+        self.q, self.v = sim.q0.copy(), sim.v0.copy()
+        p0 = robot.ee_position(self.q)
+        self.traj = Trajectory(cfg.trajectory, p0, robot.ee_rotation(self.q), robot.rotations)
+        self.human = Interaction(cfg.interaction, p0)
+        self.plant.time_only_force = not self.human.depends_on_state
+        self.fault = SensorFault(cfg.fault, self.rng, self.dt)
+        self.ctrl = ImpedanceController(robot, cfg.controller, self.dt, posture=sim.q0)
+        obs_cfg = cfg.observer
+        if ideal:
+            zero_n, zero_m = np.zeros(robot.nv), np.zeros(robot.m)
+            obs_cfg = replace(obs_cfg, torque_bound=zero_n, force_bound=zero_m, mass_error=0.0)
+        self.observer = FaultObserver(robot, obs_cfg, self.dt)
+        self.rec = _buffers(self.steps, robot)
+        self.rec["f_sensor"] = np.full_like(self.rec["f_true"], np.nan)  # for fault_true
+        self.prev_tau: np.ndarray | None = None
+        self.prev_f: np.ndarray | None = None
+        self.k = 0  # the next sample
+        self.wall = 0.0  # [s] spent on this run's samples, shared ones included
+
+    def fork(self, scenario: str) -> _Run:
+        """A copy that continues as ``scenario``, with its own state and random stream."""
+        new = copy.copy(self)
+        new.scenario = scenario
+        new.rec = {k: a.copy() for k, a in self.rec.items()}
+        new.rng = copy.deepcopy(self.rng)
+        new.fault = SensorFault(self.cfg.fault, new.rng, self.dt)
+        new.observer = self.observer.copy()
+        new.ctrl = self.ctrl.copy()
+        return new
+
+    def advance(self, k_end: int) -> bool:
+        """Run samples k .. k_end - 1; False when a KeyboardInterrupt stopped it."""
+        cfg, robot, dt, steps = self.cfg, self.robot, self.dt, self.steps
+        faulty = self.scenario != "healthy"
+        accommodate = self.scenario == "accommodated"
+        always = cfg.accommodation.activation == "always"
+        correct_ff = cfg.accommodation.correct_feedforward
+        observer, ctrl, traj, human, plant, fault = (
+            self.observer,
+            self.ctrl,
+            self.traj,
+            self.human,
+            self.plant,
+            self.fault,
+        )
+        rng, noise_std, m = self.rng, self.noise_std, robot.m
+        noisy = bool(noise_std.any())
+        state_force = human.depends_on_state
+        # the recording arrays, bound once: a dict lookup per sample and series adds up
+        rec = self.rec
+        r_t, r_q, r_v, r_tau, r_p, r_pd = (rec[k] for k in ("t", "q", "v", "tau", "p", "p_d"))
+        r_ft, r_fm, r_fs, r_w = (rec[k] for k in ("f_true", "f_measured", "f_sensor", "w"))
+        r_res, r_thr, r_dz, r_xi, r_err = (
+            rec[k] for k in ("residual", "threshold", "dead_zone", "xi", "task_error")
+        )
+        r_alarm, r_adapt, r_sing, r_acc = (
+            rec[k] for k in ("alarm", "adapting", "singular", "accommodating")
+        )
+        q, v, prev_tau, prev_f = self.q, self.v, self.prev_tau, self.prev_f
+        k = self.k
+        start = time.perf_counter()
+        completed = True
+        # a diverging state overflows in the finiteness check below, which is its purpose
+        with np.errstate(over="ignore", invalid="ignore"):
+            try:
+                while k < k_end:
+                    t = k * dt
+                    T = robot.terms(q, v)
+                    est = observer.update(q, v, prev_tau, prev_f, T)
+                    ref = traj(t)
+                    f_true = human(t, T.p, T.J @ v if state_force else T.p)
+                    f_sensor = f_true + noise_std * rng.standard_normal(m) if noisy else f_true
+                    f_meas = fault(t, f_sensor) if faulty else f_sensor
+                    on = accommodate and (always or est.alarm)
+                    f_corr = f_meas - est.w if on else f_meas
+                    out = ctrl.step(q, v, T, ref, f_corr, f_corr if correct_ff else f_meas)
+
+                    r_t[k], r_q[k], r_v[k], r_tau[k] = t, q, v, out.tau
+                    r_p[k], r_pd[k], r_ft[k], r_fm[k] = T.p, ref.p, f_true, f_meas
+                    r_fs[k], r_w[k], r_res[k] = f_sensor, est.w, est.residual
+                    r_thr[k], r_dz[k] = est.threshold, est.dead_zone
+                    r_alarm[k], r_adapt[k] = est.alarm, est.adapting
+                    r_xi[k], r_err[k], r_sing[k], r_acc[k] = out.xi, out.error, out.singular, on
+                    k += 1
+                    if k == steps:
+                        break
+                    q, v = plant.step(t, q, v, out.tau, dt, human)
+                    if not math.isfinite(q @ q + v @ v):  # NaN and inf propagate
+                        raise SimulationError(
+                            f"{self.scenario}: the state became non-finite at t = {t + dt:.4f} s "
+                            f"(|tau| max {np.abs(out.tau).max():.3g} N m); lower the gains or dt"
+                        )
+                    prev_tau, prev_f = out.tau, f_meas
+            except KeyboardInterrupt:
+                completed = False
+        self.wall += time.perf_counter() - start
+        self.q, self.v, self.prev_tau, self.prev_f, self.k = q, v, prev_tau, prev_f, k
+        return completed
+
+    def result(self) -> RunResult:
+        """The recorded series and the summary, with the diagnostics the loop does not need:
+        the impedance error against the TRUE force (its own filter, fed f_true), the fault
+        actually added to the reading, and where the residual exceeded its threshold."""
+        cfg, rec, done = self.cfg, self.rec, self.k
+        c = cfg.controller
+        true_filter = ImpedanceFilter(c.Md, c.Bd, c.Kd, self.dt)
+        rec["fault_true"][:done] = rec["f_measured"][:done] - rec["f_sensor"][:done]
+        rec["xi_true"][:done] = rec["task_error"][:done] - _filtered(
+            true_filter, rec["f_true"][:done]
+        )
+        rec["exceed"][:done] = rec["residual"][:done] > rec["threshold"][:done]
+        series = {k: a[:done] for k, a in rec.items() if k != "f_sensor"}
+        result = RunResult(self.scenario, series, completed=done == self.steps)
+        obs = self.observer
+        result.summary = summarize(
+            cfg, self.scenario, series, self.wall, self.robot, obs.detection_time, obs.isolated
+        )
+        result.summary["completed"] = result.completed
+        return result
+
+
 def simulate(
     cfg: Config,
     scenario: str,
@@ -86,102 +223,50 @@ def simulate(
     A KeyboardInterrupt ends the run early and returns what was recorded, with
     ``completed=False``.
     """
-    if scenario not in SCENARIOS:
-        raise FdiError(f"scenario: got {scenario!r}, expected one of {', '.join(SCENARIOS)}")
-    faulty = scenario != "healthy"
-    accommodate = scenario == "accommodated"
+    run = _Run(cfg, scenario, ideal, robot or cfg.robot.build())
+    run.advance(run.steps)
+    return run.result()
+
+
+def simulate_all(
+    cfg: Config,
+    scenarios: Sequence[str] = SCENARIOS,
+    *,
+    ideal: bool = False,
+    robot: Robot | None = None,
+) -> Iterator[RunResult]:
+    """Run several scenarios, yielding each result as it finishes, in the order given.
+
+    Before the fault's onset the three scenarios are the same closed loop: no fault, and
+    accommodation waits for a detection. So when accommodation is 'after_detection', the
+    samples before the onset are simulated once and the runs fork there, unless an alarm
+    latched before the onset (a false alarm would switch accommodation on early). The
+    results are those of separate runs (``tests/test_sim.py`` compares them exactly).
+    """
     robot = robot or cfg.robot.build()
-    sim = cfg.simulation
-    dt = sim.dt
-    steps = round(sim.horizon / dt) + 1
-    rng = np.random.default_rng(sim.seed)
-    plant = Plant(robot, cfg.plant, ideal=ideal)
-    noise_std = np.zeros(robot.m) if ideal else np.asarray(cfg.plant.force_noise_std)
-    noisy = bool(noise_std.any())
-
-    q, v = sim.q0.copy(), sim.v0.copy()
-    p0 = robot.ee_position(q)
-    traj = Trajectory(cfg.trajectory, p0, robot.ee_rotation(q), robot.rotations)
-    human = Interaction(cfg.interaction, p0)
-    plant.time_only_force = not human.depends_on_state
-    fault = SensorFault(cfg.fault, rng, dt)
-    ctrl = ImpedanceController(robot, cfg.controller, dt, posture=sim.q0)
-    obs_cfg = cfg.observer
-    if ideal:
-        zero_n, zero_m = np.zeros(robot.nv), np.zeros(robot.m)
-        obs_cfg = replace(obs_cfg, torque_bound=zero_n, force_bound=zero_m, mass_error=0.0)
-    observer = FaultObserver(robot, obs_cfg, dt)
-    true_filter = ImpedanceFilter(cfg.controller.Md, cfg.controller.Bd, cfg.controller.Kd, dt)
-    always = cfg.accommodation.activation == "always"
-    correct_ff = cfg.accommodation.correct_feedforward
-
-    rec = _buffers(steps, robot)
-    # the recording arrays, bound once: a dict lookup per sample and series adds up
-    r_t, r_q, r_v, r_tau, r_p, r_pd = (rec[k] for k in ("t", "q", "v", "tau", "p", "p_d"))
-    r_ft, r_fm, r_w = (rec[k] for k in ("f_true", "f_measured", "w"))
-    r_fs = np.full_like(rec["f_true"], np.nan)  # the healthy reading, for fault_true
-    r_res, r_thr, r_dz, r_xi, r_err = (
-        rec[k] for k in ("residual", "threshold", "dead_zone", "xi", "task_error")
+    names = list(scenarios)
+    onset = math.ceil(cfg.fault.onset / cfg.simulation.dt - 1e-9)
+    base = _Run(cfg, names[0], ideal, robot)
+    share = (
+        len(names) > 1
+        and cfg.accommodation.activation == "after_detection"
+        and 0 < onset < base.steps
     )
-    r_alarm, r_adapt, r_sing, r_acc = (
-        rec[k] for k in ("alarm", "adapting", "singular", "accommodating")
-    )
-    prev_tau: np.ndarray | None = None
-    prev_f: np.ndarray | None = None
-    done = 0
-    start = time.perf_counter()
-    # a diverging state overflows in the finiteness check below, which is its purpose
-    with np.errstate(over="ignore", invalid="ignore"):
-        try:
-            for k in range(steps):
-                t = k * dt
-                T = robot.terms(q, v)
-                est = observer.update(q, v, prev_tau, prev_f, T)
-                ref = traj(t)
-                f_true = human(t, T.p, T.J @ v)
-                f_sensor = f_true + noise_std * rng.standard_normal(robot.m) if noisy else f_true
-                f_meas = fault(t, f_sensor) if faulty else f_sensor
-                on = accommodate and (always or est.alarm)
-                f_corr = f_meas - est.w if on else f_meas
-                out = ctrl.step(q, v, T, ref, f_corr, f_corr if correct_ff else f_meas)
-
-                r_t[k], r_q[k], r_v[k], r_tau[k] = t, q, v, out.tau
-                r_p[k], r_pd[k], r_ft[k], r_fm[k] = T.p, ref.p, f_true, f_meas
-                r_fs[k] = f_sensor
-                r_w[k], r_res[k], r_thr[k], r_dz[k] = (
-                    est.w,
-                    est.residual,
-                    est.threshold,
-                    est.dead_zone,
-                )
-                r_alarm[k], r_adapt[k] = est.alarm, est.adapting
-                r_xi[k], r_err[k], r_sing[k], r_acc[k] = out.xi, out.error, out.singular, on
-                done = k + 1
-                if k + 1 == steps:
-                    break
-                q, v = plant.step(t, q, v, out.tau, dt, human)
-                if not math.isfinite(q @ q + v @ v):  # NaN and inf propagate; overflow -> inf
-                    raise SimulationError(
-                        f"{scenario}: the state became non-finite at t = {t + dt:.4f} s "
-                        f"(|tau| max {np.abs(out.tau).max():.3g} N m); lower the gains or dt"
-                    )
-                prev_tau, prev_f = out.tau, f_meas
-        except KeyboardInterrupt:
-            pass
-    wall = time.perf_counter() - start
-    # diagnostics that the loop does not need, from the recorded series in one pass each:
-    # the impedance error against the TRUE force (its own filter, fed f_true), the fault
-    # actually added to the reading, and where the residual exceeded its threshold
-    rec["fault_true"][:done] = rec["f_measured"][:done] - r_fs[:done]
-    rec["xi_true"][:done] = rec["task_error"][:done] - _filtered(true_filter, rec["f_true"][:done])
-    rec["exceed"][:done] = rec["residual"][:done] > rec["threshold"][:done]
-    series = {k: a[:done] for k, a in rec.items()}
-    result = RunResult(scenario, series, completed=done == steps)
-    result.summary = summarize(
-        cfg, scenario, series, wall, robot, observer.detection_time, observer.isolated
-    )
-    result.summary["completed"] = result.completed
-    return result
+    forks: dict[str, _Run] = {}
+    if share:
+        base.scenario = "healthy"  # identical to every scenario before the onset
+        if not base.advance(onset):
+            base.scenario = names[0]
+            yield base.result()
+            return
+        if not base.observer.alarm:
+            forks = {name: base.fork(name) for name in names}
+    for name in names:
+        run = forks.get(name) or _Run(cfg, name, ideal, robot)
+        completed = run.advance(run.steps)
+        yield run.result()
+        if not completed:
+            return
 
 
 def _filtered(flt: ImpedanceFilter, f: np.ndarray) -> np.ndarray:

@@ -152,7 +152,9 @@ def test_interrupted_run_keeps_what_finished(tmp_path, monkeypatch):
 
     def interrupting_step(self, *args, **kwargs):
         calls["n"] += 1
-        if calls["n"] == 2500 + 1200:  # during the second scenario
+        # the healthy run takes 2500 plant steps (its first 2000, before the fault, shared
+        # with the other two); the fault run then continues from sample 2000
+        if calls["n"] == 2500 + 300:
             raise KeyboardInterrupt
         return real_step(self, *args, **kwargs)
 
@@ -165,7 +167,7 @@ def test_interrupted_run_keeps_what_finished(tmp_path, monkeypatch):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["scenarios"]["healthy"]["completed"] is True
     assert summary["scenarios"]["fault"]["completed"] is False
-    assert len(np.load(out / "fault.npz")["t"]) == 1200  # steps 0..1199 were recorded
+    assert len(np.load(out / "fault.npz")["t"]) == 2300  # samples 0..2299 were recorded
     assert "accommodated" not in summary["scenarios"]
     assert not list(out.glob(".*"))  # no temporary files left behind
 
@@ -188,3 +190,23 @@ def test_divergence_is_a_clear_error():
     )
     with pytest.raises(fdi.SimulationError, match=r"healthy: the state became non-finite at t ="):
         fdi.simulate(cfg, "healthy", ideal=True)
+
+
+@pytest.mark.parametrize(
+    "assignments",
+    [
+        [],  # Coulomb friction: the forked runs
+        ["plant.force_noise_std=0.5", "fault={kind: noise, onset: 1.0, std: 2.0}"],  # rng forks
+        ["observer.detection={kind: constant, value: 1.0e-9}"],  # alarm before onset: no fork
+    ],
+)
+def test_shared_prefix_gives_exactly_the_separate_runs(assignments):
+    cfg = load_config(REAL, ["simulation.horizon=1.5", "fault.onset=1.0", *assignments])
+    together = {r.name: r for r in fdi.simulate_all(cfg)}
+    assert list(together) == list(fdi.SCENARIOS)
+    for name in fdi.SCENARIOS:
+        alone = fdi.simulate(cfg, name)
+        for key, series in alone.series.items():
+            np.testing.assert_array_equal(together[name].series[key], series, err_msg=key)
+        for key in ("detected", "detection_time", "false_alarms", "fault_estimate_final"):
+            assert together[name].summary[key] == alone.summary[key], key
