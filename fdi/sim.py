@@ -75,6 +75,11 @@ def _buffers(steps: int, robot: Robot) -> dict[str, np.ndarray]:
     return out
 
 
+def _samples(cfg: Config) -> int:
+    """Samples of a run: t = 0, dt, ..., horizon."""
+    return round(cfg.simulation.horizon / cfg.simulation.dt) + 1
+
+
 class _Run:
     """One scenario's closed loop, advanced sample by sample. ``fork`` copies its state, so
     runs that agree up to a sample can share the work up to it (``simulate_all``)."""
@@ -85,7 +90,7 @@ class _Run:
         self.cfg, self.robot, self.scenario = cfg, robot, scenario
         sim = cfg.simulation
         self.dt = sim.dt
-        self.steps = round(sim.horizon / sim.dt) + 1
+        self.steps = _samples(cfg)
         self.rng = np.random.default_rng(sim.seed)
         self.plant = Plant(robot, cfg.plant, ideal=ideal)
         self.noise_std = np.zeros(robot.m) if ideal else np.asarray(cfg.plant.force_noise_std)
@@ -245,16 +250,12 @@ def simulate_all(
     """
     robot = robot or cfg.robot.build()
     names = list(scenarios)
-    onset = math.ceil(cfg.fault.onset / cfg.simulation.dt - 1e-9)
-    base = _Run(cfg, names[0], ideal, robot)
-    share = (
-        len(names) > 1
-        and cfg.accommodation.activation == "after_detection"
-        and 0 < onset < base.steps
-    )
+    dt = cfg.simulation.dt
+    onset = math.ceil(cfg.fault.onset / dt - 1e-9)  # the first faulty sample
+    steps = _samples(cfg)
     forks: dict[str, _Run] = {}
-    if share:
-        base.scenario = "healthy"  # identical to every scenario before the onset
+    if len(names) > 1 and cfg.accommodation.activation == "after_detection" and 0 < onset < steps:
+        base = _Run(cfg, "healthy", ideal, robot)  # identical to every scenario until onset
         if not base.advance(onset):
             base.scenario = names[0]
             yield base.result()
