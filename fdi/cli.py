@@ -34,7 +34,11 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a config key with a YAML value, e.g. --set observer.gamma=[1.0e4,1.0e4]",
     )
-    p.add_argument("--ideal", action="store_true", help="plant = nominal model, no noise")
+    p.add_argument(
+        "--ideal",
+        action="store_true",
+        help="plant = nominal model, no noise; the observer declares no uncertainty",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--version", action="version", version=f"fdi {__version__}")
     return p
