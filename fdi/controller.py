@@ -159,7 +159,7 @@ class ImpedanceController:
             else:
                 potential = QuadraticPotential(cfg.Kp)
         self.potential = potential
-        self.Md_inv = np.linalg.inv(cfg.Md)
+        self.Md_inv = self.filter.Md_inv  # the same M_d
         self._MdKv = self.Md_inv @ cfg.Kv
         self.posture = np.array(posture, dtype=float)
         self._m = robot.m

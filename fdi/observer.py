@@ -85,11 +85,10 @@ class FaultObserver:
         self._phi_min = float(np.exp(-lam_min * dt))
         self._psi_min = (1.0 - self._phi_min) / lam_min
         self._Gamma = np.asarray(cfg.Gamma, dtype=float)
-        self._tau_bar = np.asarray(cfg.torque_bound, dtype=float)
         self._f_bar = np.asarray(cfg.force_bound, dtype=float)
         delta = cfg.mass_error
         self._model_gain = delta / (1.0 - delta)  # |1/s - 1| for s in [1 - delta, 1 + delta]
-        self._tau_bar_scaled = self._tau_bar / (1.0 - delta)
+        self._tau_bar_scaled = np.asarray(cfg.torque_bound, dtype=float) / (1.0 - delta)
         self._has_f_bar = bool(self._f_bar.any())
         self._uses_bound = "bound" in (cfg.dead_zone.kind, cfg.detection.kind)
         self._share_eps = cfg.dead_zone.kind == cfg.detection.kind == "bound"

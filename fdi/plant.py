@@ -10,6 +10,7 @@ pin.integrate so that continuous joints stay on their manifold.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
@@ -45,7 +46,6 @@ class Plant:
     the positive- and negative-velocity magnitudes: sign(v) regularised over v_c [rad/s]
     (plant.coulomb.velocity) so that RK4 sees a Lipschitz right-hand side, tending to
     +f_pos for v >> v_c and -f_neg for v << -v_c. ideal=True drops it and the mass error.
-    Set ``time_only_force = False`` when the force depends on p or dp (the hand model).
     """
 
     def __init__(self, robot: Robot, cfg: PlantConfig, ideal: bool = False) -> None:
@@ -57,23 +57,22 @@ class Plant:
         fneg = np.zeros(robot.nv) if ideal else np.asarray(cfg.coulomb_negative, dtype=float)
         # f_C(v) sign(v) with f_C = fpos for v > 0 and fneg for v < 0, written with one tanh:
         # (mean + half_diff s) s, s = tanh(v / v_c), tends to +fpos and -fneg away from 0.
-        self._mean = 0.5 * (fpos + fneg)
-        self._half_diff = 0.5 * (fpos - fneg)
-        self._coulomb = bool(fpos.any() or fneg.any())
-        self._inv_vc = 1.0 / cfg.coulomb_velocity
         # viscous plus Coulomb friction torque (n,) [N m], as one function with its constants
         # bound: the plant calls it four times per period
         self.friction = _friction(
-            self.robot.damping, self._mean, self._half_diff, self._inv_vc, self._coulomb
+            self.robot.damping,
+            0.5 * (fpos + fneg),
+            0.5 * (fpos - fneg),
+            1.0 / cfg.coulomb_velocity,
+            bool(fpos.any() or fneg.any()),
         )
-        self.time_only_force = True  # set by the caller for state-dependent forces
 
     def coulomb(self, v: np.ndarray) -> np.ndarray:
         """Coulomb friction torque (n,) [N m]; it opposes v and enters on the left of Eq. (1)."""
         return self.friction(v) - self.robot.damping * v
 
     def acceleration(
-        self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force: ForceFn
+        self, t: float, q: np.ndarray, v: np.ndarray, *, tau: np.ndarray, force: ForceFn
     ) -> np.ndarray:
         """Joint acceleration (n,) at (t, q, v) under the torque tau and the force f_ext."""
         r = self.robot
@@ -86,46 +85,37 @@ class Plant:
     def step(
         self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, force: ForceFn
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance (q, v) from t over one control period dt [s] with tau held (RK4)."""
+        """Advance (q, v) from t over one control period dt [s] with tau held (RK4).
+
+        A force with ``depends_on_state = False`` (fdi.Interaction's time profiles) is
+        evaluated without the end-effector state; any other callable gets (t, p, dp).
+        """
         r = self.robot
         h = dt / self.cfg.substeps
         h2, h6 = 0.5 * h, h / 6.0
         integrate = r.integrate
-        if self.time_only_force:
-            # the force depends on t alone: evaluate it once per distinct stage time, and bind
-            # the Pinocchio calls once (this loop is most of a simulation's cost)
+        if getattr(force, "depends_on_state", True):
+            acc = partial(self.acceleration, tau=tau, force=force)
+        else:
+            # the Pinocchio calls bound once: this loop is most of a simulation's cost
             model, data, fid, rows = r.model, r.data, r.frame_id, r._rows
             jac, aba, lwa = pin.computeFrameJacobian, pin.aba, pin.LOCAL_WORLD_ALIGNED
-            friction = self.friction
-            zero = r.zero_task
+            friction, zero = self.friction, r.zero_task
 
-            def acc(q: np.ndarray, v: np.ndarray, f: np.ndarray) -> np.ndarray:
-                total = tau - jac(model, data, q, fid, lwa)[rows].T @ f
+            def acc(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+                total = tau - jac(model, data, q, fid, lwa)[rows].T @ force(t, zero, zero)
                 total -= friction(v)
                 return aba(model, data, q, v, total).copy()
 
-            for i in range(self.cfg.substeps):
-                ti = t + i * h
-                f_mid = force(ti + h2, zero, zero)
-                a1 = acc(q, v, force(ti, zero, zero))
-                v2 = v + h2 * a1
-                a2 = acc(integrate(q, v, h2), v2, f_mid)
-                v3 = v + h2 * a2
-                a3 = acc(integrate(q, v2, h2), v3, f_mid)
-                v4 = v + h * a3
-                a4 = acc(integrate(q, v3, h), v4, force(ti + h, zero, zero))
-                q, v = self._combine(q, v, v2, v3, v4, a1, a2, a3, a4, h6)
-            return q, v
-        accs = self.acceleration
         for i in range(self.cfg.substeps):
             ti = t + i * h
-            a1 = accs(ti, q, v, tau, force)
+            a1 = acc(ti, q, v)
             v2 = v + h2 * a1
-            a2 = accs(ti + h2, integrate(q, v, h2), v2, tau, force)
+            a2 = acc(ti + h2, integrate(q, v, h2), v2)
             v3 = v + h2 * a2
-            a3 = accs(ti + h2, integrate(q, v2, h2), v3, tau, force)
+            a3 = acc(ti + h2, integrate(q, v2, h2), v3)
             v4 = v + h * a3
-            a4 = accs(ti + h, integrate(q, v3, h), v4, tau, force)
+            a4 = acc(ti + h, integrate(q, v3, h), v4)
             q, v = self._combine(q, v, v2, v3, v4, a1, a2, a3, a4, h6)
         return q, v
 

@@ -98,7 +98,6 @@ class _Run:
         p0 = robot.ee_position(self.q)
         self.traj = Trajectory(cfg.trajectory, p0, robot.ee_rotation(self.q), robot.rotations)
         self.human = Interaction(cfg.interaction, p0)
-        self.plant.time_only_force = not self.human.depends_on_state
         self.fault = SensorFault(cfg.fault, self.rng, self.dt)
         self.ctrl = ImpedanceController(robot, cfg.controller, self.dt, posture=sim.q0)
         obs_cfg = cfg.observer
@@ -287,10 +286,10 @@ def _filtered(flt: ImpedanceFilter, f: np.ndarray) -> np.ndarray:
             b, a, _ = cont2discrete(([1.0], [md, bd, kd]), flt.dt, method="zoh")
             out[:, i] = lfilter(np.ravel(b), a, f[:, i])
         return out
-    z = np.zeros(2 * m)
+    flt.reset()
     for k in range(len(f)):
-        out[k] = z[:m]
-        z = flt.Ad @ z + flt.Bz @ f[k]
+        out[k] = flt.p
+        flt.step(f[k])
     return out
 
 

@@ -45,3 +45,8 @@ def random_states(robot: fdi.Robot, count: int, seed: int) -> list[tuple[np.ndar
         q = robot.random_configuration(rng, margin=0.1)
         out.append((q, rng.uniform(-2.0, 2.0, robot.nv), rng.uniform(-5.0, 5.0, robot.nv)))
     return out
+
+
+def tangent_basis(robot: fdi.Robot) -> np.ndarray:
+    """The unit tangent directions (nv, nv), one row per joint velocity coordinate."""
+    return np.eye(robot.nv)

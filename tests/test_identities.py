@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .conftest import random_states
+from .conftest import random_states, tangent_basis
 
 EPS = 1e-6
 FD_TOL = 1e-6
@@ -67,9 +67,7 @@ def test_nonlinear_effects_and_forward_dynamics_agree_with_rnea(arm):
 def test_jacobian_matches_finite_differences_of_position(arm):
     for q, _, _ in random_states(arm, 5, seed=6):
         J = arm.jacobian(q)
-        for i in range(arm.nv):
-            e = np.zeros(arm.nv)
-            e[i] = 1.0
+        for i, e in enumerate(tangent_basis(arm)):
             np.testing.assert_allclose(_fd(arm.ee_position, arm, q, e), J[:, i], atol=FD_TOL)
 
 

@@ -8,7 +8,7 @@ import pytest
 
 import fdi
 
-from .conftest import CONFIGS, random_states
+from .conftest import CONFIGS, random_states, tangent_basis
 
 EPS = 1e-6
 
@@ -28,9 +28,7 @@ def _rotation_rate_fd(robot, q, direction):
 def test_angular_jacobian_rows_match_finite_differences_of_the_rotation(posed):
     for q, _, _ in random_states(posed, 4, seed=21):
         J = posed.jacobian(q)
-        for i in range(posed.nv):
-            e = np.zeros(posed.nv)
-            e[i] = 1.0
+        for i, e in enumerate(tangent_basis(posed)):
             np.testing.assert_allclose(_rotation_rate_fd(posed, q, e), J[3:, i], atol=1e-6)
 
 
