@@ -33,18 +33,18 @@ def row(path: Path, ideal: bool) -> str:
     runs = {sc: fdi.simulate(cfg, sc, ideal=ideal, robot=robot) for sc in fdi.SCENARIOS}
     h, f, a = (runs[s].summary for s in fdi.SCENARIOS)
     inside = within_limits(robot, runs["accommodated"].series["q"])
-    ratio = f["impedance_error_rms_after_fault"] / max(a["impedance_error_rms_after_fault"], 1e-12)
-    settle = a["identification_settling_time"]
-    delay = a["detection_delay"]
+    ratio = f.impedance_error_rms_after_fault / max(a.impedance_error_rms_after_fault, 1e-12)
+    settle = a.identification_settling_time
+    delay = a.detection_delay
     return (
         f"| {path.stem} | {'ideal' if ideal else 'uncertain'} | {robot.nv} | {robot.m} "
-        f"| {h['false_alarms']} | {'-' if delay is None else f'{1e3 * delay:.0f}'} "
-        f"| {','.join(a['isolated_axes']) or '-'} "
+        f"| {h.false_alarms} | {'-' if delay is None else f'{1e3 * delay:.0f}'} "
+        f"| {','.join(a.isolated_axes) or '-'} "
         f"| {'-' if settle is None else f'{settle - cfg.fault.onset:.2f}'} "
-        f"| {a['identification_error_final']:.2f} "
-        f"| {1e3 * f['impedance_error_rms_after_fault']:.2f} "
-        f"| {1e3 * a['impedance_error_rms_after_fault']:.2f} | {ratio:.1f} "
-        f"| {h['max_estimate_norm_before_fault']:.2f} | {inside} |"
+        f"| {a.identification_error_final:.2f} "
+        f"| {1e3 * f.impedance_error_rms_after_fault:.2f} "
+        f"| {1e3 * a.impedance_error_rms_after_fault:.2f} | {ratio:.1f} "
+        f"| {h.max_estimate_norm_before_fault:.2f} | {inside} |"
     )
 
 

@@ -36,13 +36,13 @@ def main() -> None:
         cfg = fdi.load_config(CONFIG, [f"fault={fault}"])
         f = fdi.simulate(cfg, "fault").summary
         a = fdi.simulate(cfg, "accommodated").summary
-        delay = "-" if a["detection_delay"] is None else f"{1e3 * a['detection_delay']:.0f}"
+        delay = "-" if a.detection_delay is None else f"{1e3 * a.detection_delay:.0f}"
         print(
-            f"| {name} | {'yes' if a['detected'] else 'no'} | {delay} "
-            f"| {np.round(a['fault_true_final'], 2).tolist()} "
-            f"| {np.round(a['fault_estimate_final'], 2).tolist()} "
-            f"| {1e3 * f['impedance_error_rms_after_fault']:.2f} "
-            f"| {1e3 * a['impedance_error_rms_after_fault']:.2f} |",
+            f"| {name} | {'yes' if a.detected else 'no'} | {delay} "
+            f"| {np.round(a.fault_true_final, 2).tolist()} "
+            f"| {np.round(a.fault_estimate_final, 2).tolist()} "
+            f"| {1e3 * f.impedance_error_rms_after_fault:.2f} "
+            f"| {1e3 * a.impedance_error_rms_after_fault:.2f} |",
             flush=True,
         )
 

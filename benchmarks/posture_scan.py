@@ -31,13 +31,11 @@ def main() -> None:
         cfg = fdi.load_config(CONFIG, [f"initial.q=[{q1}, {q2}]", "simulation.horizon=4.0"])
         h = fdi.simulate(cfg, "healthy").summary
         f = fdi.simulate(cfg, "fault").summary
-        delay = (
-            "not detected" if f["detection_delay"] is None else f"{1e3 * f['detection_delay']:.0f}"
-        )
-        w = np.round(f["fault_estimate_final"], 2).tolist()
+        delay = "not detected" if f.detection_delay is None else f"{1e3 * f.detection_delay:.0f}"
+        w = np.round(f.fault_estimate_final, 2).tolist()
         print(
-            f"| ({q1}, {q2}) | {h['false_alarms']} "
-            f"| {h['max_residual_over_threshold_before_fault']:.2f} "
+            f"| ({q1}, {q2}) | {h.false_alarms} "
+            f"| {h.max_residual_over_threshold_before_fault:.2f} "
             f"| {delay} | {w} |",
             flush=True,
         )

@@ -13,7 +13,7 @@ plant:
     negative: [0.4, 0.8, 0.4, 0.2, 0.2, 0.2]
     velocity: 0.01
   mass_scale: 1.05               # every link 5 % heavier than the nominal model
-  substeps: 1
+  substeps: auto                 # the wrist friction is stiff (25000 1/s): 11 substeps (docs/arms.md)
 
 controller:
   impedance: {inertia: 2.0, damping: 60.0, stiffness: 500.0}

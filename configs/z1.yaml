@@ -14,7 +14,7 @@ plant:
     negative: [0.3, 0.6, 0.3, 0.3, 0.3, 0.3]
     velocity: 0.01
   mass_scale: 1.05               # every link 5 % heavier than the nominal model
-  substeps: 2                    # damping / smallest inertia = 2600 1/s: h = 0.5 ms keeps RK4 stable
+  substeps: auto                 # the wrist friction is stiff (39000 1/s): 17 substeps (docs/arms.md)
 
 controller:
   impedance: {inertia: 2.0, damping: 60.0, stiffness: 500.0}

@@ -1,41 +1,96 @@
-"""fdi: fault diagnosis and accommodation of force-sensor faults on robot manipulators."""
+"""fdi: fault diagnosis and accommodation of force-sensor faults on robot manipulators.
+
+The names below are imported on first use (PEP 562), so ``import fdi.observer`` in a
+control loop loads the observer and what it needs, not the config or plotting layers.
+"""
 
 from __future__ import annotations
 
-from .config import Config, load_config
-from .controller import (
-    ControlOutput,
-    ImpedanceController,
-    ImpedanceFilter,
-    QuadraticPotential,
-    SaturatingPotential,
-)
-from .errors import ConfigError, FdiError, ModelError
-from .gains import design_gamma, design_lambda, estimation_sensitivity, implied_time_constants
-from .observer import Estimate, FaultObserver
-from .plant import Plant
-from .robot import Robot, Terms, load_robot
-from .sim import SCENARIOS, RunResult, SimulationError, simulate, simulate_all
+import importlib
+from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from ._version import __version__
+
+if TYPE_CHECKING:
+    from .config import load_config, load_observer_config
+    from .controller import ControlOutput, ImpedanceController, ImpedanceFilter
+    from .errors import ConfigError, DesignError, FdiError, ModelError, SimulationError
+    from .gains import design_gamma, design_lambda, estimation_sensitivity, implied_time_constants
+    from .metrics import Summary
+    from .observer import Estimate, FaultObserver, Observer
+    from .plant import Plant
+    from .potentials import QuadraticPotential, SaturatingPotential
+    from .records import (
+        AccommodationConfig,
+        Config,
+        ControllerConfig,
+        ObserverConfig,
+        PlantConfig,
+        SimulationConfig,
+    )
+    from .robot import Robot, RobotSpec, Terms, load_robot
+    from .sim import ENGINES, SCENARIOS, RunResult, simulate, simulate_all
+    from .trajectory import Reference
+
+# name -> the module of fdi that defines it
+_EXPORTS: dict[str, str] = {
+    **dict.fromkeys(["load_config", "load_observer_config"], "config"),
+    **dict.fromkeys(["ControlOutput", "ImpedanceController", "ImpedanceFilter"], "controller"),
+    **dict.fromkeys(
+        ["ConfigError", "DesignError", "FdiError", "ModelError", "SimulationError"], "errors"
+    ),
+    **dict.fromkeys(
+        ["design_gamma", "design_lambda", "estimation_sensitivity", "implied_time_constants"],
+        "gains",
+    ),
+    **dict.fromkeys(["Summary"], "metrics"),
+    **dict.fromkeys(["Estimate", "FaultObserver", "Observer"], "observer"),
+    **dict.fromkeys(["Plant"], "plant"),
+    **dict.fromkeys(["QuadraticPotential", "SaturatingPotential"], "potentials"),
+    **dict.fromkeys(
+        [
+            "AccommodationConfig",
+            "Config",
+            "ControllerConfig",
+            "ObserverConfig",
+            "PlantConfig",
+            "SimulationConfig",
+        ],
+        "records",
+    ),
+    **dict.fromkeys(["Robot", "RobotSpec", "Terms", "load_robot"], "robot"),
+    **dict.fromkeys(["ENGINES", "SCENARIOS", "RunResult", "simulate", "simulate_all"], "sim"),
+    **dict.fromkeys(["Reference"], "trajectory"),
+}
 
 __all__ = [
+    "ENGINES",
     "SCENARIOS",
+    "AccommodationConfig",
     "Config",
     "ConfigError",
     "ControlOutput",
+    "ControllerConfig",
+    "DesignError",
     "Estimate",
     "FaultObserver",
     "FdiError",
     "ImpedanceController",
     "ImpedanceFilter",
     "ModelError",
+    "Observer",
+    "ObserverConfig",
     "Plant",
+    "PlantConfig",
     "QuadraticPotential",
+    "Reference",
     "Robot",
+    "RobotSpec",
     "RunResult",
     "SaturatingPotential",
+    "SimulationConfig",
     "SimulationError",
+    "Summary",
     "Terms",
     "__version__",
     "design_gamma",
@@ -43,7 +98,21 @@ __all__ = [
     "estimation_sensitivity",
     "implied_time_constants",
     "load_config",
+    "load_observer_config",
     "load_robot",
     "simulate",
     "simulate_all",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fdi' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -128,9 +128,16 @@ def arm_report(source: str | os.PathLike[str]) -> ArmReport:
     bodies = tuple(f.name for f in robot.model.frames if f.type.name == "BODY")
     suggested = entry.ee_frame if entry else default_ee_frame(robot.model)
     return ArmReport(
-        name, str(path), robot.nq, robot.nv, tuple(locked), joints, bodies, suggested,
+        name,
+        str(path),
+        robot.nq,
+        robot.nv,
+        tuple(locked),
+        joints,
+        bodies,
+        suggested,
         tuple(_problems(urdf)),
-    )  # fmt: skip
+    )
 
 
 def list_arms() -> dict[str, ArmEntry]:

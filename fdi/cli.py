@@ -4,22 +4,61 @@ failure, 2 bad config or arguments, 130 interrupted (what finished is kept)."""
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
-from . import __version__
-from .config import Config, load_config
+from ._version import __version__
+from .config import load_config
 from .errors import ConfigError, FdiError, ModelError
+from .records import Config
 from .results import write_csv, write_json, write_npz
-from .sim import SCENARIOS, RunResult, simulate_all
+from .robot import Robot
+from .series import column_names
+from .sim import ENGINES, SCENARIOS, RunResult, axis_names, simulate_all
 
 __all__ = ["main", "robots_main"]
 
+log = logging.getLogger("fdi")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line (no usage block) and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        log.error("%s: error: %s", self.prog, message)
+        raise SystemExit(2)
+
+
+class _Stderr(logging.StreamHandler):  # type: ignore[type-arg]
+    """A handler writing bare lines to whatever sys.stderr is at the time of each record."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.setFormatter(logging.Formatter("%(message)s"))
+
+    @property  # type: ignore[override]
+    def stream(self):  # type: ignore[no-untyped-def]
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:  # type: ignore[no-untyped-def]
+        pass
+
+
+def _console() -> None:
+    """Diagnostics go through logging; on the console they are bare lines on stderr."""
+    logger = logging.getLogger("fdi")
+    if not any(isinstance(h, _Stderr) for h in logger.handlers):
+        logger.addHandler(_Stderr())
+        logger.setLevel(logging.INFO)
+        logger.propagate = False
+
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="fdi-sim",
         description="Run the seed paper's experiment: healthy, faulty, then faulty and "
         "accommodated. Writes summary.json, time series (.npz, .csv) and figures.",
@@ -40,12 +79,18 @@ def _parser() -> argparse.ArgumentParser:
         help="plant = nominal model, no noise; the observer declares no uncertainty",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="compiled",
+        help="compiled (numba, the default) or reference (Pinocchio in Python)",
+    )
     p.add_argument("--version", action="version", version=f"fdi {__version__}")
     return p
 
 
 def _row(r: RunResult) -> str:
-    s = r.summary
+    s = r.summary.to_dict()
 
     def num(key: str, scale: float = 1.0, fmt: str = "{:.2f}") -> str:
         v = s.get(key)
@@ -67,7 +112,7 @@ HEADER = (
 
 
 def run(cfg: Config, args: argparse.Namespace) -> int:
-    out = Path(args.out or cfg.out_dir or Path("runs") / cfg.name)
+    out = Path(args.out or cfg.output.dir or Path("runs") / cfg.name)
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
     robot = cfg.robot.build()
     summary: dict[str, Any] = {
@@ -86,22 +131,22 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
         "scenarios": {},
     }
     results: dict[str, RunResult] = {}
+    joints = [robot.model.names[i] for i in range(1, robot.model.njoints)]
+    coords = _config_names(robot)
+    columns = column_names(coords, joints, axis_names(robot))
     print(HEADER)
-    for r in simulate_all(cfg, names, ideal=args.ideal, robot=robot):
+    for r in simulate_all(cfg, names, ideal=args.ideal, robot=robot, engine=args.engine):
         name = r.name
         results[name] = r
         write_npz(out / f"{name}.npz", r.series)
-        write_csv(out / f"{name}.csv", r.series)
-        summary["scenarios"][name] = r.summary
+        write_csv(out / f"{name}.csv", r.series, columns)
+        summary["scenarios"][name] = r.summary.to_dict()
         write_json(out / "summary.json", summary)
         print(_row(r), flush=True)
         if not r.completed:
-            print(
-                f"fdi-sim: interrupted during {name!r}; kept what finished in {out}",
-                file=sys.stderr,
-            )
+            log.warning("fdi-sim: interrupted during %r; kept what finished in %s", name, out)
             return 130
-    if cfg.plots and not args.no_plots:
+    if cfg.output.plots and not args.no_plots:
         from .plots import save_figures  # matplotlib only when figures are wanted
 
         save_figures(results, out)
@@ -109,21 +154,34 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
     return 0
 
 
+def _config_names(robot: Robot) -> list[str]:
+    """A name per configuration coordinate: the joint's, with _cos/_sin for continuous ones."""
+    out = []
+    for i in range(1, robot.model.njoints):
+        j, name = robot.model.joints[i], robot.model.names[i]
+        out.extend([name] if j.nq == 1 else [f"{name}_cos", f"{name}_sin"][: j.nq])
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    _console()
     parser = _parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
     try:
         cfg = load_config(args.robot, args.set)
     except (ConfigError, ModelError) as exc:
-        print(f"fdi-sim: error: {exc}", file=sys.stderr)
+        log.error("fdi-sim: error: %s", exc)
         return 2
     try:
         return run(cfg, args)
     except KeyboardInterrupt:
-        print("fdi-sim: interrupted; finished scenarios are kept", file=sys.stderr)
+        log.warning("fdi-sim: interrupted; finished scenarios are kept")
         return 130
     except FdiError as exc:
-        print(f"fdi-sim: error: {exc}", file=sys.stderr)
+        log.error("fdi-sim: error: %s", exc)
         return 1
 
 
@@ -135,14 +193,18 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
     """``fdi-robots``: list the loadable arms, or inspect one (name or URDF path)."""
     from .catalog import arm_report, list_arms  # yourdfpy only here
 
-    p = argparse.ArgumentParser(
+    _console()
+    p = _Parser(
         prog="fdi-robots",
         description="Without an argument, list the example-robot-data arms fdi loads by "
         "name. With one (a name or a URDF path), show nq, nv, joints and limits, body "
         "frames, a suggested end-effector frame, and the problems found in the URDF.",
     )
     p.add_argument("arm", nargs="?", help="example-robot-data name or URDF path")
-    args = p.parse_args(argv)
+    try:
+        args = p.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
     if args.arm is None:
         print(f"{'name':<16} {'ee frame':<24} {'locked joints':<40} urdf")
         for name, e in list_arms().items():
@@ -151,7 +213,7 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
     try:
         rep = arm_report(args.arm)
     except ModelError as exc:
-        print(f"fdi-robots: error: {exc}", file=sys.stderr)
+        log.error("fdi-robots: error: %s", exc)
         return 2
     print(f"{rep.name}: {rep.urdf}")
     print(f"nq = {rep.nq}, nv = {rep.nv} (locked: {', '.join(rep.locked_joints) or 'none'})")

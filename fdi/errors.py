@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "FdiError", "ModelError"]
+__all__ = ["ConfigError", "DesignError", "FdiError", "ModelError", "SimulationError"]
 
 
 class FdiError(Exception):
@@ -15,3 +15,12 @@ class ConfigError(FdiError, ValueError):
 
 class ModelError(FdiError, ValueError):
     """A robot model cannot be built: missing or malformed URDF, bad frame, bad task."""
+
+
+class SimulationError(FdiError, RuntimeError):
+    """The closed loop produced a non-finite state."""
+
+
+class DesignError(FdiError, ValueError):
+    """A gain design cannot be done as asked: a fault direction is not observable at the
+    posture, or a time constant is not a positive number."""

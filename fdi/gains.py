@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import DesignError
 from .robot import Robot
 
 __all__ = ["design_gamma", "design_lambda", "estimation_sensitivity", "implied_time_constants"]
@@ -43,7 +43,7 @@ def design_lambda(robot: Robot, q: np.ndarray, minimum: float, dt: float) -> np.
     docs/arms.md, cond(S) falls from 13413 to 139. Position and velocity components share it.
     """
     if not (np.isfinite(minimum) and minimum > 0):
-        raise ConfigError(f"observer.lambda.minimum: got {minimum!r}, expected a number > 0")
+        raise DesignError(f"minimum: got {minimum!r}, expected a number > 0 [1/s]")
     T = robot.terms(q, np.zeros(robot.nv))
     rows = np.sum((T.Minv @ T.J.T) ** 2, axis=1)  # (n,) |b_i|^2
     lam = minimum * np.maximum(1.0, rows / np.median(rows))
@@ -62,15 +62,15 @@ def design_gamma(
     estimate settles with time constant tau [s] at the posture q along every direction whose
     sensitivity exceeds rho s_max (rho = ``regularization``)."""
     if not (np.isfinite(time_constant) and time_constant > 0):
-        raise ConfigError(f"time_constant: got {time_constant!r}, expected a number > 0 [s]")
+        raise DesignError(f"time_constant: got {time_constant!r}, expected a number > 0 [s]")
     if not (np.isfinite(regularization) and regularization >= 0):
-        raise ConfigError(f"regularization: got {regularization!r}, expected a number >= 0")
+        raise DesignError(f"regularization: got {regularization!r}, expected a number >= 0")
     S = estimation_sensitivity(robot, q, lambda_v)
     eig = np.linalg.eigvalsh(S)
     if eig.min() <= 1e-12 * max(eig.max(), 1e-300) and regularization == 0:
-        raise ConfigError(
-            "observer.gamma: the fault is not observable at the initial posture "
-            f"(eigenvalues of S {eig.tolist()}); move away from the singularity or regularise"
+        raise DesignError(
+            "the fault is not observable at the posture (eigenvalues of S "
+            f"{eig.tolist()}); move away from the singularity or regularise"
         )
     G = np.linalg.inv(S + regularization * eig.max() * np.eye(len(S))) / time_constant
     return 0.5 * (G + G.T)

@@ -2,131 +2,282 @@
 
 It is the nominal URDF with, on top: Coulomb friction that opposes motion (the paper's
 uncertainty, Section 5.1, with the physical sign), an optional uniform mass/inertia scaling
-(a parameter error), and the interaction force. It is integrated with RK4 substeps inside
-each control period, the torque held (zero-order hold), configurations advanced with
-pin.integrate so that continuous joints stay on their manifold.
+(a parameter error), and the interaction force. It is integrated with classical RK4
+substeps inside each control period, the torque held (zero-order hold), configurations
+advanced on the joint manifold so that continuous joints stay on it.
+
+Two integrators of the same equations sit here side by side: ``plant_step``, compiled over
+the rigid-body kernel, and ``Plant``, over Pinocchio's ``aba``: the reference the compiled
+one is tested against. They share the friction and the interaction force kernels.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from functools import partial
+import math
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from .config import PlantConfig
+from ._jit import as_array, kernel
+from .interaction import interaction_force
+from .records import PlantConfig
+from .rigid_body import RigidBody, RigidBodyWork, Terms, forward_dynamics, integrate, kinematics
 from .robot import Robot
 
-__all__ = ["Plant"]
+__all__ = [
+    "RK4_LIMIT",
+    "Plant",
+    "PlantParams",
+    "PlantWork",
+    "Stiffness",
+    "friction_torque",
+    "plant_params",
+    "plant_step",
+    "stiffness",
+]
+
+# classical RK4 is stable for h lambda < 2.785 on a real negative eigenvalue -lambda
+RK4_LIMIT = 2.785
 
 
-def _friction(
-    damping: np.ndarray, mean: np.ndarray, half: np.ndarray, inv_vc: float, coulomb: bool
-) -> Callable[[np.ndarray], np.ndarray]:
-    """F v + (mean + half s) s with s = tanh(v / v_c): viscous plus regularised Coulomb."""
-    if not coulomb:
-        return lambda v: damping * v
-    tanh = np.tanh
+class PlantParams(NamedTuple):
+    """Friction of the true arm: F v + (mean + half s) s, s = tanh(v / v_c), which tends to
+    +f_pos for v >> v_c and -f_neg for v << -v_c (mean and half the difference of the
+    two magnitudes), and the RK4 substeps per period."""
 
-    def friction(v: np.ndarray) -> np.ndarray:
-        s = tanh(v * inv_vc)
-        return (mean + half * s) * s + damping * v
-
-    return friction
+    damping: np.ndarray  # (n,) viscous F [N m s/rad]
+    mean: np.ndarray  # (n,) [N m]
+    half: np.ndarray  # (n,) [N m]
+    inv_vc: float  # 1 / v_c [s/rad]
+    coulomb: bool
+    substeps: int
 
 
-ForceFn = Callable[[float, np.ndarray, np.ndarray], np.ndarray]  # (t, p, dp) -> f_ext (m,)
+class PlantWork(NamedTuple):
+    """RK4 stage buffers."""
+
+    q2: np.ndarray  # (nq,)
+    q3: np.ndarray
+    q4: np.ndarray
+    v2: np.ndarray  # (n,)
+    v3: np.ndarray
+    v4: np.ndarray
+    a1: np.ndarray
+    a2: np.ndarray
+    a3: np.ndarray
+    a4: np.ndarray
+    total: np.ndarray  # (n,)
+    fric: np.ndarray  # (n,)
+    f: np.ndarray  # (m,)
+    dp: np.ndarray  # (m,)
+
+
+class Stiffness(NamedTuple):
+    """The plant's fastest time scale at one posture, and the RK4 substeps it needs."""
+
+    rate: float  # lambda of the stiffest joint [1/s]
+    joint: str  # its name
+    substeps: int  # substeps per period that keep h lambda under RK4_LIMIT (with 20 % margin)
+
+
+def stiffness(robot: Robot, cfg: PlantConfig, q: np.ndarray, dt: float) -> Stiffness:
+    """The stiffest joint of the true arm at q: friction linearised about v = 0 acts like a
+    damping F_i + f_C,i / v_c on joint i, whose rate is that damping times (M^-1)_ii. RK4 at
+    step h is stable for h lambda < 2.785; beyond, the simulated friction chatters and
+    results depend on the step (docs/arms.md, "Time scale of the plant")."""
+    M = robot.mass_matrix(q)
+    minv = np.diag(np.linalg.inv(0.5 * (M + M.T)))
+    coulomb = np.maximum(cfg.coulomb_positive, cfg.coulomb_negative) / cfg.coulomb_velocity
+    rates = minv * (coulomb + robot.damping)
+    i = int(np.argmax(rates))
+    need = max(1, int(np.ceil(1.2 * rates[i] * dt / RK4_LIMIT)))
+    joint = next(
+        robot.model.names[j]
+        for j in range(1, robot.model.njoints)
+        if robot.model.joints[j].idx_v <= i < robot.model.joints[j].idx_v + robot.model.joints[j].nv
+    )
+    return Stiffness(float(rates[i]), joint, need)
+
+
+def plant_params(
+    cfg: PlantConfig, damping: np.ndarray, ideal: bool = False, substeps: int | None = None
+) -> PlantParams:
+    """ideal drops the Coulomb friction (the mass error is dropped by the caller's model);
+    substeps: the RK4 substeps when the config says ``auto``."""
+    n = len(damping)
+    fpos = np.zeros(n) if ideal else np.array(cfg.coulomb_positive, dtype=float)
+    fneg = np.zeros(n) if ideal else np.array(cfg.coulomb_negative, dtype=float)
+    sub = cfg.substeps if cfg.substeps > 0 else substeps
+    if sub is None or sub < 1:
+        raise ValueError("plant_params: substeps 'auto' needs the substeps from stiffness()")
+    return PlantParams(
+        as_array(damping),
+        0.5 * (fpos + fneg),
+        0.5 * (fpos - fneg),
+        1.0 / float(cfg.coulomb_velocity),
+        bool(fpos.any() or fneg.any()),
+        int(sub),
+    )
+
+
+def new_plant_work(nq: int, n: int, m: int) -> PlantWork:
+    z = np.zeros
+    return PlantWork(z(nq), z(nq), z(nq), *(z(n) for _ in range(9)), z(m), z(m))
+
+
+@kernel
+def friction_torque(P: PlantParams, v: np.ndarray, out: np.ndarray) -> None:
+    """out (n,) = F v + tau_c(v), the friction torque on the left of Eq. (1) [N m]."""
+    for i in range(v.shape[0]):
+        c = 0.0
+        if P.coulomb:
+            s = math.tanh(v[i] * P.inv_vc)
+            c = (P.mean[i] + P.half[i] * s) * s
+        out[i] = c + P.damping[i] * v[i]
+
+
+@kernel
+def _acceleration(
+    rb: RigidBody,
+    w: RigidBodyWork,
+    T: Terms,
+    P: PlantParams,
+    W: PlantWork,
+    force_code: int,
+    force_p: np.ndarray,
+    force_state: bool,
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    out: np.ndarray,
+) -> bool:
+    """out = the joint acceleration (n,) at (t, q, v) under tau and the interaction force."""
+    n, m = v.shape[0], W.f.shape[0]
+    kinematics(rb, w, q, T)
+    if force_state:
+        for i in range(m):
+            s = 0.0
+            for j in range(n):
+                s += T.J[i, j] * v[j]
+            W.dp[i] = s
+    interaction_force(force_code, force_p, t, T.p, W.dp, W.f)
+    friction_torque(P, v, W.fric)
+    for j in range(n):
+        s = tau[j]
+        for i in range(m):
+            s -= T.J[i, j] * W.f[i]
+        W.total[j] = s - W.fric[j]
+    return forward_dynamics(rb, w, v, W.total, T, out)
+
+
+@kernel
+def plant_step(
+    rb: RigidBody,
+    w: RigidBodyWork,
+    T: Terms,
+    P: PlantParams,
+    W: PlantWork,
+    force_code: int,
+    force_p: np.ndarray,
+    force_state: bool,
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+) -> bool:
+    """Advance (q, v) in place from t over one control period dt [s] with tau held (RK4).
+
+    False if the mass matrix stopped being positive definite (a non-finite state)."""
+    n = v.shape[0]
+    h = dt / P.substeps
+    h2, h6 = 0.5 * h, h / 6.0
+    ok = True
+    for sub in range(P.substeps):
+        ti = t + sub * h
+        ok &= _acceleration(rb, w, T, P, W, force_code, force_p, force_state, ti, q, v, tau, W.a1)
+        for j in range(n):
+            W.v2[j] = v[j] + h2 * W.a1[j]
+        integrate(rb, q, v, h2, W.q2)
+        ok &= _acceleration(
+            rb, w, T, P, W, force_code, force_p, force_state, ti + h2, W.q2, W.v2, tau, W.a2
+        )
+        for j in range(n):
+            W.v3[j] = v[j] + h2 * W.a2[j]
+        integrate(rb, q, W.v2, h2, W.q3)
+        ok &= _acceleration(
+            rb, w, T, P, W, force_code, force_p, force_state, ti + h2, W.q3, W.v3, tau, W.a3
+        )
+        for j in range(n):
+            W.v4[j] = v[j] + h * W.a3[j]
+        integrate(rb, q, W.v3, h, W.q4)
+        ok &= _acceleration(
+            rb, w, T, P, W, force_code, force_p, force_state, ti + h, W.q4, W.v4, tau, W.a4
+        )
+        # the RK4 combination, in the order of the reference plant
+        for j in range(n):
+            W.v2[j] = ((W.v2[j] + W.v3[j]) * 2.0 + v[j]) + W.v4[j]
+            W.a2[j] = ((W.a2[j] + W.a3[j]) * 2.0 + W.a1[j]) + W.a4[j]
+        integrate(rb, q, W.v2, h6, q)
+        for j in range(n):
+            v[j] = v[j] + h6 * W.a2[j]
+    return ok
 
 
 class Plant:
-    """Integrates M q'' + C v + g + F v + tau_c(v) = tau - J^T f_ext.
+    """The reference integrator: M q'' + C v + g + F v + tau_c(v) = tau - J^T f_ext through
+    Pinocchio's ``aba``, with the friction and interaction force of the compiled plant."""
 
-    tau_c(v) = (m + d s) s with s = tanh(v / v_c), m and d the mean and half difference of
-    the positive- and negative-velocity magnitudes: sign(v) regularised over v_c [rad/s]
-    (plant.coulomb.velocity) so that RK4 sees a Lipschitz right-hand side, tending to
-    +f_pos for v >> v_c and -f_neg for v << -v_c. ideal=True drops it and the mass error.
-    """
+    def __init__(self, robot: Robot, params: PlantParams) -> None:
+        self.robot = robot  # the true arm (mass scale applied)
+        self.params = params
+        self._fric = np.zeros(robot.nv)
+        self._f = np.zeros(robot.m)
+        self._dp = np.zeros(robot.m)
 
-    def __init__(self, robot: Robot, cfg: PlantConfig, ideal: bool = False) -> None:
-        self.cfg = cfg
-        self.ideal = ideal
-        scale = 1.0 if ideal else cfg.mass_scale
-        self.robot = robot if scale == 1.0 else robot.with_mass_scale(scale)
-        fpos = np.zeros(robot.nv) if ideal else np.asarray(cfg.coulomb_positive, dtype=float)
-        fneg = np.zeros(robot.nv) if ideal else np.asarray(cfg.coulomb_negative, dtype=float)
-        # f_C(v) sign(v) with f_C = fpos for v > 0 and fneg for v < 0, written with one tanh:
-        # (mean + half_diff s) s, s = tanh(v / v_c), tends to +fpos and -fneg away from 0.
-        # viscous plus Coulomb friction torque (n,) [N m], as one function with its constants
-        # bound: the plant calls it four times per period
-        self.friction = _friction(
-            self.robot.damping,
-            0.5 * (fpos + fneg),
-            0.5 * (fpos - fneg),
-            1.0 / cfg.coulomb_velocity,
-            bool(fpos.any() or fneg.any()),
-        )
-
-    def coulomb(self, v: np.ndarray) -> np.ndarray:
-        """Coulomb friction torque (n,) [N m]; it opposes v and enters on the left of Eq. (1)."""
-        return self.friction(v) - self.robot.damping * v
+    def friction(self, v: np.ndarray) -> np.ndarray:
+        """F v + tau_c(v) (n,) [N m]; it opposes v and enters on the left of Eq. (1)."""
+        out = np.zeros(len(v))
+        friction_torque(self.params, as_array(v), out)
+        return out
 
     def acceleration(
-        self, t: float, q: np.ndarray, v: np.ndarray, *, tau: np.ndarray, force: ForceFn
+        self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, force: tuple
     ) -> np.ndarray:
-        """Joint acceleration (n,) at (t, q, v) under the torque tau and the force f_ext."""
+        """Joint acceleration (n,) at (t, q, v) under tau and the interaction force
+        ``force`` = (kind code, parameters, state dependent)."""
         r = self.robot
-        p, J = r.kinematics(q)
-        f = force(t, p, J @ v)
-        total = tau - J.T @ f
-        total -= self.friction(v)
-        return r.forward_dynamics(q, v, total)
+        code, params, state = force
+        J = pin.computeFrameJacobian(r.model, r.data, q, r.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        J = J[list(r.rows), :]
+        placement = r.data.oMf[r.frame_id] if state else None
+        p = r._coordinates(placement) if placement is not None else self._dp
+        dp = J @ v if state else self._dp
+        interaction_force(code, params, t, as_array(p), as_array(dp), self._f)
+        friction_torque(self.params, as_array(v), self._fric)
+        total = tau - J.T @ self._f
+        total -= self._fric
+        return pin.aba(r.model, r.data, q, v, total).copy()
 
     def step(
-        self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, force: ForceFn
+        self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, force: tuple
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance (q, v) from t over one control period dt [s] with tau held (RK4).
-
-        A force with ``depends_on_state = False`` (fdi.Interaction's time profiles) is
-        evaluated without the end-effector state; any other callable gets (t, p, dp).
-        """
+        """(q, v) after one control period dt [s] from t with tau held (RK4)."""
         r = self.robot
-        h = dt / self.cfg.substeps
+        h = dt / self.params.substeps
         h2, h6 = 0.5 * h, h / 6.0
-        integrate = r.integrate
-        if getattr(force, "depends_on_state", True):
-            acc = partial(self.acceleration, tau=tau, force=force)
-        else:
-            # the Pinocchio calls bound once: this loop is most of a simulation's cost
-            model, data, fid, rows = r.model, r.data, r.frame_id, r._rows
-            jac, aba, lwa = pin.computeFrameJacobian, pin.aba, pin.LOCAL_WORLD_ALIGNED
-            friction, zero = self.friction, r.zero_task
-
-            def acc(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-                total = tau - jac(model, data, q, fid, lwa)[rows].T @ force(t, zero, zero)
-                total -= friction(v)
-                return aba(model, data, q, v, total).copy()
-
-        for i in range(self.cfg.substeps):
+        acc = self.acceleration
+        for i in range(self.params.substeps):
             ti = t + i * h
-            a1 = acc(ti, q, v)
+            a1 = acc(ti, q, v, tau, force)
             v2 = v + h2 * a1
-            a2 = acc(ti + h2, integrate(q, v, h2), v2)
+            a2 = acc(ti + h2, r.integrate(q, v, h2), v2, tau, force)
             v3 = v + h2 * a2
-            a3 = acc(ti + h2, integrate(q, v2, h2), v3)
+            a3 = acc(ti + h2, r.integrate(q, v2, h2), v3, tau, force)
             v4 = v + h * a3
-            a4 = acc(ti + h, integrate(q, v3, h), v4)
-            q, v = self._combine(q, v, v2, v3, v4, a1, a2, a3, a4, h6)
+            a4 = acc(ti + h, r.integrate(q, v3, h), v4, tau, force)
+            q = r.integrate(q, ((v2 + v3) * 2.0 + v) + v4, h6)
+            v = v + h6 * (((a2 + a3) * 2.0 + a1) + a4)
         return q, v
-
-    def _combine(self, q, v, v2, v3, v4, a1, a2, a3, a4, h6):  # type: ignore[no-untyped-def]
-        """The RK4 update, in place on the stage buffers it owns."""
-        v2 += v3
-        v2 *= 2.0
-        v2 += v
-        v2 += v4
-        a2 += a3
-        a2 *= 2.0
-        a2 += a1
-        a2 += a4
-        return self.robot.integrate(q, v2, h6), v + h6 * a2

@@ -44,10 +44,10 @@ def _axes(ax: Axes | None) -> Axes:
 
 def _mark_onset(ax: Axes, result: RunResult) -> list[Line2D]:
     out = []
-    onset = result.summary.get("fault_onset")
+    onset = result.summary.fault_onset
     if onset is not None:
         out.append(ax.axvline(onset, color="0.5", ls=":", lw=1, label="fault onset"))
-    det = result.summary.get("detection_time")
+    det = result.summary.detection_time
     if det is not None:
         out.append(ax.axvline(det, color="tab:red", ls="--", lw=1, label="detection"))
     return out

@@ -9,7 +9,7 @@ import io
 import json
 import os
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -63,26 +63,25 @@ def write_npz(path: Path, series: Mapping[str, np.ndarray]) -> Path:
     return atomic_write(path, lambda f: np.savez_compressed(f, **series))
 
 
-def _columns(series: Mapping[str, np.ndarray]) -> tuple[list[str], np.ndarray]:
-    names: list[str] = []
+def write_csv(path: Path, series: Mapping[str, np.ndarray], names: Sequence[str]) -> Path:
+    """One column per scalar series and per vector component, named by ``names``
+    (``fdi.series.column_names``); floats at full precision (the shortest text that reads
+    back to the same double), booleans as 0/1."""
     cols: list[np.ndarray] = []
-    for key, arr in series.items():
-        a = np.asarray(arr, dtype=float)
-        if a.ndim == 1:
-            names.append(key)
-            cols.append(a)
-        else:
-            for i in range(a.shape[1]):
-                names.append(f"{key}_{i}")
-                cols.append(a[:, i])
-    return names, np.column_stack(cols) if cols else np.zeros((0, 0))
-
-
-def write_csv(path: Path, series: Mapping[str, np.ndarray]) -> Path:
-    """One column per scalar series and per vector component (``q_0``, ``q_1``, ...)."""
-    names, table = _columns(series)
+    kinds: list[bool] = []
+    for arr in series.values():
+        a = np.asarray(arr)
+        for c in a.reshape(len(a), -1).T if a.ndim > 1 else (a,):
+            cols.append(c)
+            kinds.append(a.dtype == bool)
+    if len(names) != len(cols):
+        raise ValueError(f"write_csv: {len(names)} names for {len(cols)} columns")
+    rows = len(cols[0]) if cols else 0
+    lists = [c.astype(int).tolist() if b else c.tolist() for c, b in zip(cols, kinds, strict=True)]
 
     def write(f: io.BufferedWriter) -> None:
-        np.savetxt(f, table, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+        f.write((",".join(names) + "\n").encode())
+        for i in range(rows):
+            f.write((",".join(repr(col[i]) for col in lists) + "\n").encode())
 
     return atomic_write(path, write)

@@ -8,44 +8,32 @@ Conventions are in docs/model.md.
 
 from __future__ import annotations
 
-import contextlib
+import functools
 import os
 import re
-import sys
-import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError
+from . import rigid_body
+from ._record import record
+from .errors import ConfigError, FdiError, ModelError
+from .rigid_body import RigidBody, Terms
 from .robot_data import arm_entry, robot_data_dir
+from .urdf import build_urdf, check_physical, lock_joints
 
-__all__ = ["Robot", "Terms", "default_ee_frame", "load_robot", "parse_task"]
+if TYPE_CHECKING:
+    from .schema import Section
+
+__all__ = ["Robot", "RobotSpec", "Terms", "default_ee_frame", "load_robot", "parse_task"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _LINEAR = {"x": 0, "y": 1, "z": 2}
 _ANGULAR = {"r": 3, "p": 4, "y": 5}  # rotation about the world x, y, z axes
 _TASK_RE = re.compile(r"^(x?y?z?)(r?p?y?)$")
-
-
-class Terms(NamedTuple):
-    """Every model term of one control step, evaluated once at the state (q, v).
-
-    The arrays belong to the caller: they are not overwritten by the next call.
-    """
-
-    M: np.ndarray  # (nv, nv) joint-space inertia
-    Minv: np.ndarray  # (nv, nv) its inverse
-    nle: np.ndarray  # (nv,) C(q, v) v + g(q) [N m or N]
-    friction: np.ndarray  # (nv,) viscous friction F v [N m or N]
-    bias: np.ndarray  # (nv,) nle + F v: every velocity and gravity term of Eq. (1)
-    p: np.ndarray  # (m,) task coordinates: position [m]; log3(R) entries for rotations [rad]
-    J: np.ndarray  # (m, nv) task Jacobian, world-aligned
-    Jdot_v: np.ndarray  # (m,) dJ/dt v, the velocity-product acceleration [m/s^2]
-    R: np.ndarray  # (3, 3) end-effector orientation in the world frame
 
 
 def parse_task(task: str) -> tuple[int, ...]:
@@ -66,45 +54,12 @@ def parse_task(task: str) -> tuple[int, ...]:
     return tuple(_LINEAR[a] for a in linear) + tuple(_ANGULAR[a] for a in angular)
 
 
-@contextlib.contextmanager
-def _captured_stderr() -> Iterator[list[str]]:
-    """Capture what C++ code writes to file descriptor 2 (urdfdom reports errors there)."""
-    out: list[str] = []
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield out
-        finally:
-            sys.stderr.flush()
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            out.append(tmp.read().decode(errors="replace").strip())
-
-
 def _frame_id(model: pin.Model, name: str) -> int:
     """The id of frame ``name``; when several frames share it (a fixed joint and its child
     link, as in Z1's URDF), the body frame, else the first."""
     ids = [i for i, f in enumerate(model.frames) if f.name == name]
     bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
     return (bodies or ids)[0]
-
-
-def _build_urdf(path: Path) -> pin.Model:
-    if not path.is_file():
-        raise ModelError(f"URDF file not found: {str(path)!r}")
-    try:
-        with _captured_stderr() as err:
-            model = pin.buildModelFromUrdf(str(path))
-    except (ValueError, RuntimeError) as exc:
-        # urdfdom's own words, without the C++ source locations it appends
-        lines = [ln.strip() for ln in (err[0] if err else "").splitlines()]
-        lines = [ln.removeprefix("Error:").strip() for ln in lines if not ln.startswith("at line")]
-        reason = "; ".join(ln for ln in lines if ln) or str(exc)
-        raise ModelError(f"malformed URDF {str(path)!r}: {reason}") from None
-    return model
 
 
 class Robot:
@@ -136,8 +91,13 @@ class Robot:
         if viscous_friction is None:
             damping = np.array(model.damping, dtype=float)
         else:
-            damping = np.broadcast_to(np.asarray(viscous_friction, dtype=float), (model.nv,))
-            damping = damping.copy()
+            given = np.atleast_1d(np.asarray(viscous_friction, dtype=float))
+            if given.shape not in ((1,), (model.nv,)):
+                raise ModelError(
+                    f"viscous_friction: got {given.tolist()}, expected a number or "
+                    f"nv={model.nv} numbers [N m s/rad]"
+                )
+            damping = np.broadcast_to(given, (model.nv,)).copy()
         if np.any(damping < 0) or not np.all(np.isfinite(damping)):
             raise ModelError(f"viscous_friction: got {damping.tolist()}, expected finite >= 0")
         self.model = model
@@ -167,8 +127,6 @@ class Robot:
             and "RUB" not in j.shortname()
             for j in model.joints[1:]
         )
-        self.zero_task = np.zeros(len(rows))  # (m,), read-only placeholder
-        self.zero_task.setflags(write=False)
 
     def __repr__(self) -> str:
         return (
@@ -215,17 +173,6 @@ class Robot:
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self.frame_id].rotation.copy()
 
-    def task_error(
-        self, p_d: np.ndarray, R_d: np.ndarray | None, p: np.ndarray, R: np.ndarray
-    ) -> np.ndarray:
-        """p_d - p on translation entries; on rotation entries, the components of
-        log3(R_d R^T), the world-frame rotation vector that takes R to R_d [rad]. (m,)"""
-        error = p_d - p
-        if self.angular.size:
-            assert R_d is not None, "a rotation task needs a desired orientation"
-            error[self.angular] = pin.log3(R_d @ R.T)[self.rotations[:, 1]]
-        return error
-
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Task Jacobian dp/dq in the world-aligned frame, (m, nv)."""
         J6 = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _LWA)
@@ -246,7 +193,8 @@ class Robot:
         return self._coordinates(data.oMf[fid]), J
 
     def terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
-        """All the terms of one control step, each computed once."""
+        """Every term of one control step at (q, v), from Pinocchio (the reference for the
+        compiled ``rigid_body.terms``, which fills the same record)."""
         model, data, fid, rows = self.model, self.data, self.frame_id, self._rows
         # one pass: M, nle, the joint Jacobians, placements and, from its RNEA sweep with
         # zero acceleration, the bias accelerations that make Jdot v
@@ -256,12 +204,41 @@ class Robot:
         J = pin.getFrameJacobian(model, data, fid, _LWA)[rows, :]
         placement = data.oMf[fid]
         p = self._coordinates(placement)
-        R = placement.rotation.copy()
-        M = data.M.copy()
-        nle = data.nle.copy()
-        Minv = pin.computeMinverse(model, data, q).copy()
+        R = _c(placement.rotation)
+        pos = _c(placement.translation)
+        M = _c(data.M)
+        nle = _c(data.nle)
+        Minv = np.triu(pin.computeMinverse(model, data, q))  # Pinocchio fills the upper part
+        Minv = _c(Minv + np.triu(Minv, 1).T)
         friction = self.damping * v
-        return Terms(M, Minv, nle, friction, nle + friction, p, J, jdv, R)
+        g = _c(pin.computeGeneralizedGravity(model, data, q))
+        Ctv = _c(pin.computeCoriolisMatrix(model, data, q, v).T @ v)
+        return Terms(M, Minv, nle, g, Ctv, friction, nle + friction, _c(p), _c(J), _c(jdv), R, pos)
+
+    @functools.cached_property
+    def compiled(self) -> RigidBody | None:
+        """The arm as arrays for the compiled kernels, or None if it has joints they do not
+        handle (``unsupported_joints``)."""
+        if self.unsupported_joints:
+            return None
+        return rigid_body.export(self.model, self.frame_id, self.rows, self.damping)
+
+    @functools.cached_property
+    def unsupported_joints(self) -> tuple[str, ...]:
+        """The joints the compiled kernels do not handle (name and Pinocchio type)."""
+        return tuple(rigid_body.unsupported_joints(self.model))
+
+    @property
+    def limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position limits (nq,), (nq,); -inf and inf where a joint has none (continuous)."""
+        lo = np.array(self.model.lowerPositionLimit, dtype=float)
+        hi = np.array(self.model.upperPositionLimit, dtype=float)
+        unbounded = ~(np.isfinite(lo) & np.isfinite(hi) & (hi > lo))
+        for j in self.model.joints[1:]:
+            if j.nq != 1:  # cos/sin pairs are not limited coordinates
+                unbounded[j.idx_q : j.idx_q + j.nq] = True
+        lo[unbounded], hi[unbounded] = -np.inf, np.inf
+        return lo, hi
 
     # -- configurations -------------------------------------------------------------------
     def integrate(self, q: np.ndarray, v: np.ndarray, dt: float = 1.0) -> np.ndarray:
@@ -314,21 +291,37 @@ class Robot:
         return Robot(model, self.ee_frame, self.task, self.damping, self.name)
 
 
+def _c(a: Any) -> np.ndarray:
+    """A C-contiguous float64 copy: the one array type the compiled kernels are built for."""
+    return np.array(a, dtype=float, order="C", copy=True)
+
+
 def default_ee_frame(model: pin.Model) -> str:
     """The suggested end effector of a URDF: its last body frame (the tip of the chain)."""
     return [f.name for f in model.frames if f.type == pin.FrameType.BODY][-1]
 
 
-def _lock(model: pin.Model, locked_joints: Sequence[str]) -> pin.Model:
-    if not locked_joints:
-        return model
-    ids = []
-    for name in locked_joints:
-        if not model.existJointName(name):
-            names = ", ".join(model.names[1:])
-            raise ModelError(f"locked_joints: no joint {name!r} in the model; joints are: {names}")
-        ids.append(model.getJointId(name))
-    return pin.buildReducedModel(model, ids, pin.neutral(model))
+@functools.lru_cache(maxsize=64)
+def _model(
+    source: str, locked_joints: tuple[str, ...] | None, gravity: tuple[float, ...] | None
+) -> tuple[pin.Model, str, str | None]:
+    """The Pinocchio model of an arm (locked, gravity set, checked), its name and the arm
+    table's end-effector frame; cached: campaigns build the same arm many times."""
+    entry = None
+    if source.endswith(".urdf") or os.sep in source or "/" in source:
+        model = build_urdf(Path(source))
+        name = Path(source).stem
+    else:
+        entry = arm_entry(source)
+        model = build_urdf(robot_data_dir() / entry.urdf)
+        name = source
+    if locked_joints is None:
+        locked_joints = entry.locked_joints if entry else ()
+    model = lock_joints(model, locked_joints)
+    if gravity is not None:
+        model.gravity.linear = np.array(gravity, dtype=float)
+    check_physical(model)
+    return model, name, entry.ee_frame if entry is not None else None
 
 
 def load_robot(
@@ -338,12 +331,12 @@ def load_robot(
     task: str = "xyz",
     locked_joints: Sequence[str] | None = None,
     gravity: Sequence[float] | None = None,
-    viscous_friction: Sequence[float] | None = None,
+    viscous_friction: Sequence[float] | float | None = None,
 ) -> Robot:
     """Load an arm from a URDF path, an example-robot-data name or a YAML config.
 
-    source: ``robots/reyes_kelly.urdf``, ``"panda"``, or ``configs/reyes_kelly.yaml``
-        (a config's robot section supplies every other argument; keywords are then refused).
+    source: ``robots/reyes_kelly.urdf``, ``"panda"``, or ``configs/reyes_kelly.yaml`` (the
+        config's robot section then sets everything, and every keyword is refused).
     ee_frame: end-effector frame; default: the table's choice for example-robot-data arms,
         else the last body frame of the URDF.
     task: task axes, such as ``"xy"`` or ``"xyz"`` (see ``parse_task``).
@@ -354,28 +347,102 @@ def load_robot(
     """
     text = os.fspath(source)
     if text.endswith((".yaml", ".yml")):
-        if ee_frame is not None or locked_joints is not None or gravity is not None:
-            raise ModelError("load_robot: a YAML source takes no other arguments")
-        from .config import load_config  # config imports this module
-
-        return load_config(text).robot.build()
-
-    entry = None
-    if text.endswith(".urdf") or os.sep in text or "/" in text:
-        model = _build_urdf(Path(text))
-        name = Path(text).stem
-    else:
-        entry = arm_entry(text)
-        model = _build_urdf(robot_data_dir() / entry.urdf)
-        name = text
-    if locked_joints is None:
-        locked_joints = entry.locked_joints if entry else ()
-    model = _lock(model, locked_joints)
+        given = {
+            k: v
+            for k, v in (
+                ("ee_frame", ee_frame),
+                ("task", None if task == "xyz" else task),
+                ("locked_joints", locked_joints),
+                ("gravity", gravity),
+                ("viscous_friction", viscous_friction),
+            )
+            if v is not None
+        }
+        if given:
+            raise ModelError(
+                f"load_robot: {', '.join(given)} given with the config {text!r}, whose robot "
+                "section sets every setting of the arm; edit the section, or load the URDF"
+            )
+        return RobotSpec.from_config(text).build()
     if gravity is not None:
         g = np.asarray(gravity, dtype=float)
         if g.shape != (3,) or not np.all(np.isfinite(g)):
             raise ModelError(f"gravity: got {gravity!r}, expected 3 finite numbers [m/s^2]")
-        model.gravity.linear = g
+        gravity = tuple(float(x) for x in g)
+    locked = None if locked_joints is None else tuple(locked_joints)
+    model, name, table_frame = _model(text, locked, gravity)  # type: ignore[arg-type]
     if ee_frame is None:
-        ee_frame = entry.ee_frame if entry is not None else default_ee_frame(model)
+        ee_frame = table_frame or default_ee_frame(model)
     return Robot(model, ee_frame, task, viscous_friction, name)
+
+
+@record
+class RobotSpec:
+    """How to build the arm; see ``load_robot``. gravity: world frame [m/s^2];
+    viscous_friction: None for the URDF's joint damping, else the diagonal of F."""
+
+    source: str
+    ee_frame: str | None = None
+    task: str = "xyz"
+    locked_joints: tuple[str, ...] | None = None
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    viscous_friction: tuple[float, ...] | float | None = None
+
+    def build(self) -> Robot:
+        """The arm; a viscous friction of the wrong size is a ModelError."""
+        return load_robot(
+            self.source,
+            ee_frame=self.ee_frame,
+            task=self.task,
+            locked_joints=self.locked_joints,
+            gravity=self.gravity,
+            viscous_friction=self.viscous_friction,
+        )
+
+    @classmethod
+    def parse(cls, sec: Section) -> RobotSpec:
+        """The ``robot`` section of a config (relative paths resolved against its folder)."""
+        source = sec.string("source")
+        assert source is not None
+        if (source.endswith(".urdf") or "/" in source) and not os.path.isabs(source) and sec.base:
+            source = str((sec.base / source).resolve())
+        locked = sec.strings("locked_joints") if sec.has("locked_joints") else None
+        gravity = sec.vector("gravity", 3, [0.0, 0.0, -9.81], broadcast=False)
+        viscous = sec.raw("viscous_friction", "urdf")
+        friction: tuple[float, ...] | float | None = None
+        if viscous != "urdf":
+            from .schema import number
+
+            key = sec.key("viscous_friction")
+            if isinstance(viscous, list):
+                friction = tuple(
+                    number(x, f"{key}[{i}]", nonneg=True) for i, x in enumerate(viscous)
+                )
+            else:
+                friction = number(viscous, key, nonneg=True)
+        spec = cls(
+            source,
+            sec.string("ee_frame", None),
+            sec.string("task", "xyz") or "xyz",
+            locked,
+            (float(gravity[0]), float(gravity[1]), float(gravity[2])),
+            friction,
+        )
+        sec.done()
+        return spec
+
+    @classmethod
+    def from_config(cls, path: str | os.PathLike[str]) -> RobotSpec:
+        """The robot section of a YAML config file."""
+        from .schema import Section
+        from .yamlio import read_yaml_file  # YAML only when a config is read
+
+        p = Path(path)
+        data = read_yaml_file(p)
+        if not isinstance(data, dict):
+            raise ConfigError(f"{p}: got {type(data).__name__}, expected a mapping of sections")
+        top = Section(data, "", p.parent.resolve())
+        try:
+            return cls.parse(top.section("robot"))
+        except FdiError as exc:
+            raise ConfigError(f"{p}: {exc}") from None

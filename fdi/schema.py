@@ -1,5 +1,6 @@
 """Strict readers for configuration values: every error names the key path, the value and
-what was expected. Only ``config.py`` uses them; the numerical core never sees YAML."""
+what was expected. ``config.py`` and the kinds' ``parse`` methods use them; this module
+reads already-parsed mappings and imports no YAML library."""
 
 from __future__ import annotations
 
@@ -10,44 +11,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .errors import ConfigError
 
-__all__ = ["REQUIRED", "Section", "read_yaml"]
+__all__ = ["REQUIRED", "Section", "format_value", "number"]
 
 _REQUIRED = object()
 REQUIRED = _REQUIRED  # pass as a default to make a key required
-_YAML_BOOL_WORDS = {"yes", "no", "on", "off", "y", "n"}
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate keys instead of keeping the last one."""
-
-
-def _mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict[Any, Any]:
-    seen: dict[Any, Any] = {}
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node)
-        if key in seen:
-            line = key_node.start_mark.line + 1
-            raise ConfigError(f"duplicate key {key!r} at line {line}: each key may appear once")
-        seen[key] = loader.construct_object(value_node, deep=True)
-    return seen
-
-
-_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
-
-
-def read_yaml(text: str, where: str) -> Any:
-    """Parse YAML text strictly; ``where`` names the source in errors."""
-    try:
-        return yaml.load(text, Loader=_StrictLoader)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{where}: not valid YAML: {exc}".replace("\n", " ")) from None
-
-
-def _fmt(value: Any) -> str:
+def format_value(value: Any) -> str:
+    """A value for an error message, cut to 80 characters."""
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
 
@@ -59,7 +33,7 @@ class Section:
         if data is None:
             data = {}
         if not isinstance(data, dict):
-            raise ConfigError(f"{path or 'config'}: got {_fmt(data)}, expected a mapping")
+            raise ConfigError(f"{path or 'config'}: got {format_value(data)}, expected a mapping")
         self.data = data
         self.path = path
         self.base = base
@@ -106,24 +80,26 @@ class Section:
         nonneg: bool = False,
     ) -> float:
         value = self.raw(name, default)
-        return _number(value, self.key(name), positive=positive, nonneg=nonneg)
+        return number(value, self.key(name), positive=positive, nonneg=nonneg)
 
     def optional_number(self, name: str, *, positive: bool = False) -> float | None:
         value = self.raw(name, None)
-        return None if value is None else _number(value, self.key(name), positive=positive)
+        return None if value is None else number(value, self.key(name), positive=positive)
 
     def integer(self, name: str, default: Any = _REQUIRED, *, minimum: int = 0) -> int:
         value = self.raw(name, default)
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
             raise ConfigError(
-                f"{self.key(name)}: got {_fmt(value)}, expected an integer >= {minimum}"
+                f"{self.key(name)}: got {format_value(value)}, expected an integer >= {minimum}"
             )
         return value
 
     def boolean(self, name: str, default: Any = _REQUIRED) -> bool:
         value = self.raw(name, default)
         if not isinstance(value, bool):
-            raise ConfigError(f"{self.key(name)}: got {_fmt(value)}, expected true or false")
+            raise ConfigError(
+                f"{self.key(name)}: got {format_value(value)}, expected true or false"
+            )
         return value
 
     def choice(self, name: str, options: Iterable[str], default: Any = _REQUIRED) -> str:
@@ -138,7 +114,8 @@ class Section:
             near = difflib.get_close_matches(str(value), options, n=1)
             hint = f"; did you mean {near[0]!r}?" if near else ""
             raise ConfigError(
-                f"{self.key(name)}: got {_fmt(value)}, expected one of {', '.join(options)}{hint}"
+                f"{self.key(name)}: got {format_value(value)}, expected one of "
+                f"{', '.join(options)}{hint}"
             )
         return value
 
@@ -147,13 +124,17 @@ class Section:
         if value is None:
             return None
         if not isinstance(value, str) or not value:
-            raise ConfigError(f"{self.key(name)}: got {_fmt(value)}, expected a non-empty string")
+            raise ConfigError(
+                f"{self.key(name)}: got {format_value(value)}, expected a non-empty string"
+            )
         return value
 
     def strings(self, name: str, default: Any = _REQUIRED) -> tuple[str, ...]:
         value = self.raw(name, default)
         if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
-            raise ConfigError(f"{self.key(name)}: got {_fmt(value)}, expected a list of names")
+            raise ConfigError(
+                f"{self.key(name)}: got {format_value(value)}, expected a list of names"
+            )
         return tuple(value)
 
     # -- arrays ----------------------------------------------------------------------------
@@ -171,13 +152,15 @@ class Section:
         value = self.raw(name, default)
         key = self.key(name)
         if broadcast and not isinstance(value, list):
-            x = _number(value, key, positive=positive, nonneg=nonneg)
+            x = number(value, key, positive=positive, nonneg=nonneg)
             return _frozen(np.full(size, x))
         if not isinstance(value, list) or len(value) != size:
             what = "a number or " if broadcast else ""
-            raise ConfigError(f"{key}: got {_fmt(value)}, expected {what}a list of {size} numbers")
+            raise ConfigError(
+                f"{key}: got {format_value(value)}, expected {what}a list of {size} numbers"
+            )
         out = [
-            _number(v, f"{key}[{i}]", positive=positive, nonneg=nonneg) for i, v in enumerate(value)
+            number(v, f"{key}[{i}]", positive=positive, nonneg=nonneg) for i, v in enumerate(value)
         ]
         return _frozen(np.array(out, dtype=float))
 
@@ -191,25 +174,25 @@ class Section:
         value = self.raw(name, default)
         key = self.key(name)
         if not isinstance(value, list):
-            mat = np.eye(size) * _number(value, key)
+            mat = np.eye(size) * number(value, key)
         elif value and all(isinstance(row, list) for row in value):
             if len(value) != size or any(len(row) != size for row in value):
                 raise ConfigError(
-                    f"{key}: got {_fmt(value)}, expected a {size}x{size} nested list, "
+                    f"{key}: got {format_value(value)}, expected a {size}x{size} nested list, "
                     f"a list of {size} diagonal entries or a scalar"
                 )
             mat = np.array(
                 [
-                    [_number(v, f"{key}[{i}][{j}]") for j, v in enumerate(r)]
+                    [number(v, f"{key}[{i}][{j}]") for j, v in enumerate(r)]
                     for i, r in enumerate(value)
                 ]
             )
         elif len(value) == size:
-            mat = np.diag([_number(v, f"{key}[{i}]") for i, v in enumerate(value)])
+            mat = np.diag([number(v, f"{key}[{i}]") for i, v in enumerate(value)])
         else:
             raise ConfigError(
-                f"{key}: got {_fmt(value)}, expected {size} diagonal entries, a {size}x{size} "
-                "nested list or a scalar"
+                f"{key}: got {format_value(value)}, expected {size} diagonal entries, a "
+                f"{size}x{size} nested list or a scalar"
             )
         if not np.allclose(mat, mat.T, rtol=1e-12, atol=1e-12):
             raise ConfigError(f"{key}: got {mat.tolist()}, expected a symmetric matrix")
@@ -218,7 +201,7 @@ class Section:
         eig = np.linalg.eigvalsh(mat)
         if eig.min() <= 0:
             raise ConfigError(
-                f"{key}: got {_fmt(value)} with smallest eigenvalue {eig.min():.6g}, "
+                f"{key}: got {format_value(value)} with smallest eigenvalue {eig.min():.6g}, "
                 "expected a positive-definite matrix"
             )
         return _frozen(mat)
@@ -229,7 +212,7 @@ def _frozen(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def _number(value: Any, key: str, *, positive: bool = False, nonneg: bool = False) -> float:
+def number(value: Any, key: str, *, positive: bool = False, nonneg: bool = False) -> float:
     if isinstance(value, str):
         try:
             float(value)
@@ -242,7 +225,7 @@ def _number(value: Any, key: str, *, positive: bool = False, nonneg: bool = Fals
                 "write 1.0e-3 or 1.0e+6, not 1e-3 or 1.0e6"
             )
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{key}: got {_fmt(value)}, expected a number")
+        raise ConfigError(f"{key}: got {format_value(value)}, expected a number")
     x = float(value)
     if not math.isfinite(x):
         raise ConfigError(f"{key}: got {value!r}, expected a finite number")

@@ -125,7 +125,7 @@ def test_config_is_frozen():
             "fault.kind: got 'bais', expected one of bias, drift, gain, stuck, "
             "spikes, noise; did you mean 'bias'?",
         ),
-        ("fault.scale=2.0", "fault.scale: not used by kind 'bias'; its keys are: value"),
+        ("fault.scale=2.0", "fault.scale: not used by kind 'bias'; its keys are: onset, value"),
         ("initial.q=[0.1]", "initial.q: got [0.1], expected a list of 2 numbers"),
         (
             "plant.coulomb.positive=[-1.0, 1.0]",

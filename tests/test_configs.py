@@ -31,11 +31,11 @@ def test_short_run_is_finite(path):
 def test_estimate_converges_in_the_ideal_variant(path):
     cfg = fdi.load_config(path, ["simulation.horizon=1.2", "fault.onset=0.2"])
     s = fdi.simulate(cfg, "accommodated", ideal=True).summary
-    assert s["detected"] and s["detection_delay"] <= 0.020
-    assert s["false_alarms"] == 0
-    assert len(s["isolated_axes"]) == cfg.m
+    assert s.detected and s.detection_delay <= 0.020
+    assert s.false_alarms == 0
+    assert len(s.isolated_axes) == cfg.m
     # within 2 % of the true bias one second after the onset
-    np.testing.assert_allclose(s["fault_estimate_final"], cfg.fault.value, rtol=0.02)
+    np.testing.assert_allclose(s.fault_estimate_final, cfg.fault.value, rtol=0.02)
 
 
 @pytest.mark.parametrize("path", ARMS, ids=lambda p: p.stem)

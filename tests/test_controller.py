@@ -8,7 +8,7 @@ from scipy.signal import cont2discrete
 
 import fdi
 from fdi.config import load_config
-from fdi.controller import ImpedanceController, ImpedanceFilter, SaturatingPotential
+from fdi.controller import ImpedanceController, ImpedanceFilter
 from fdi.trajectory import Reference
 
 from .conftest import CONFIGS
@@ -70,22 +70,6 @@ def test_impedance_filter_is_the_exact_zoh_discretisation():
         flt.step(f)
     np.testing.assert_allclose(flt.p, np.linalg.solve(Kd, f), rtol=1e-6)  # static gain Kd^-1
     np.testing.assert_allclose(flt.ddp(f), 0.0, atol=1e-6)
-
-
-def test_saturating_potential_meets_the_conditions_of_section_3():
-    pot = SaturatingPotential(np.diag([5000.0, 3000.0]), saturation=0.02)
-    rng = np.random.default_rng(15)
-    for xi in rng.normal(0, 0.05, (200, 2)):
-        assert pot.value(xi) > 0 and xi @ pot.gradient(xi) > 0
-        assert np.all(np.abs(pot.gradient(xi)) <= np.array([5000.0, 3000.0]) * 0.02)
-        # the gradient is the gradient of the value
-        e = 1e-7
-        num = [(pot.value(xi + e * d) - pot.value(xi - e * d)) / (2 * e) for d in np.eye(2)]
-        np.testing.assert_allclose(num, pot.gradient(xi), rtol=1e-5, atol=1e-6)
-    assert pot.value(np.zeros(2)) == 0.0
-    np.testing.assert_array_equal(pot.gradient(np.zeros(2)), 0.0)
-    # small errors: the quadratic potential
-    np.testing.assert_allclose(pot.gradient(np.array([1e-5, 0.0])), [0.05, 0.0], rtol=1e-6)
 
 
 def _controller(robot, assignments=()):
@@ -153,18 +137,24 @@ def test_redundant_arm_meets_the_task_and_the_null_space_leaves_it_alone():
     assert np.abs(results[0][0] - results[1][0]).max() > 1e-3
 
 
-def test_post_processed_filter_equals_the_state_recursion():
-    from fdi.sim import _filtered
+def test_correcting_the_feedforward_is_what_removes_the_fault():
+    # Section 4.3 names only the impedance filter; with J^T f left on the faulty reading,
+    # the inverse dynamics keeps pushing with J^T delta_f (docs/paper.md, values left open)
+    over = ["simulation.horizon=3.0", "fault.onset=0.5"]  # w settles along the slow direction
+    both = fdi.simulate(load_config(IDEAL, over), "accommodated", ideal=True).summary
+    filt = load_config(IDEAL, [*over, "accommodation.correct_feedforward=false"])
+    only = fdi.simulate(filt, "accommodated", ideal=True).summary
+    none = fdi.simulate(filt, "fault", ideal=True).summary
+    assert both.impedance_error_final < 5e-5  # [m]: accommodated (10 um)
+    assert only.impedance_error_final > 100 * both.impedance_error_final  # 9.8 mm
+    assert only.identification_error_final < 0.01  # [N]: w itself is right in both
+    assert none.impedance_error_rms_after_fault > both.impedance_error_rms_after_fault
 
-    rng = np.random.default_rng(17)
-    f = rng.normal(0, 10.0, (3000, 2))
-    for Md, Bd, Kd in (
-        (np.diag([2.0, 1.0]), np.diag([60.0, 20.0]), np.diag([500.0, 300.0])),  # lfilter path
-        (np.array([[2.0, 0.3], [0.3, 1.0]]), np.diag([60.0, 20.0]), np.diag([500.0, 300.0])),
-    ):
-        flt = ImpedanceFilter(Md, Bd, Kd, 1e-3)
-        expected = []
-        for fk in f:
-            expected.append(flt.p.copy())
-            flt.step(fk)
-        np.testing.assert_allclose(_filtered(flt, f), np.array(expected), rtol=0, atol=1e-10)
+
+def test_activation_always_accommodates_from_the_first_sample():
+    over = ["simulation.horizon=0.6", "fault.onset=0.3", "accommodation.activation=always"]
+    r = fdi.simulate(load_config(IDEAL, [*over, "observer.gate=none"]), "accommodated", ideal=True)
+    assert r.series["accommodating"].all()
+    after = fdi.simulate(load_config(IDEAL, over[:2]), "accommodated", ideal=True)
+    assert not after.series["accommodating"][r.series["t"] < 0.3].any()
+    assert after.series["accommodating"][-1]

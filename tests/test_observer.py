@@ -1,6 +1,9 @@
-"""The PI fault observer: convergence, projection, dead zone, bounds and discretisation."""
+"""The PI fault observer: convergence, projection, dead zone, bounds, discretisation, and
+the streaming interface a real loop calls."""
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pytest
@@ -12,31 +15,40 @@ from .conftest import CONFIGS
 
 IDEAL = CONFIGS / "reyes_kelly_ideal.yaml"
 REAL = CONFIGS / "reyes_kelly.yaml"
+DT = 1e-3
 
 
 def test_observer_converges_without_uncertainty():
     # Section 4.2: with no uncertainty, e_x -> 0 implies e_w -> 0 (LaSalle)
     cfg = load_config(IDEAL, ["simulation.horizon=2.5", "fault.onset=0.5"])
     s = fdi.simulate(cfg, "fault", ideal=True).summary
-    assert s["detected"] and s["detection_delay"] <= 0.010
-    assert s["identification_error_final"] < 0.02  # [N], of |[10, 8]| = 12.8 N
-    np.testing.assert_allclose(s["fault_estimate_final"], [10.0, 8.0], rtol=2e-3)
-    assert s["false_alarms"] == 0
+    assert s.detected and s.detection_delay <= 0.010
+    assert s.identification_error_final < 0.02  # [N], of |[10, 8]| = 12.8 N
+    np.testing.assert_allclose(s.fault_estimate_final, [10.0, 8.0], rtol=2e-3)
+    assert s.false_alarms == 0
 
 
 def test_ungated_observer_also_converges_and_starts_at_zero():
     cfg = load_config(IDEAL, ["simulation.horizon=2.5", "fault.onset=0.5", "observer.gate=none"])
     r = fdi.simulate(cfg, "fault", ideal=True)
-    np.testing.assert_allclose(r.summary["fault_estimate_final"], [10.0, 8.0], rtol=2e-3)
+    np.testing.assert_allclose(r.summary.fault_estimate_final, [10.0, 8.0], rtol=2e-3)
     before = r.series["t"] < 0.5
     # with no dead zone, w follows the sampling residual alone before the fault: < 0.1 %
     assert np.abs(r.series["w"][before]).max() < 0.01
 
 
-def _observer(assignments=(), robot=None):
+def test_detection_time_is_the_callers_sample_time():
+    # the observer keeps no clock of its own: t = k dt exactly, not a running sum of dt
+    cfg = load_config(REAL, ["simulation.horizon=0.3", "fault.onset=0.2"])
+    s = fdi.simulate(cfg, "fault").summary
+    k = round(s.detection_time / 1e-3)
+    assert s.detection_time == k * 1e-3 and repr(s.detection_time) == f"0.{k:03d}"
+
+
+def _observer(assignments=()):
     cfg = load_config(REAL, list(assignments))
-    robot = robot or cfg.robot.build()
-    return fdi.FaultObserver(robot, cfg.observer, cfg.simulation.dt), robot, cfg
+    robot = cfg.robot.build()
+    return fdi.FaultObserver(robot, cfg.observer), robot, cfg
 
 
 @pytest.mark.parametrize(
@@ -53,42 +65,43 @@ def test_estimate_stays_in_the_fault_set_under_any_input(projection):
     )
     rng = np.random.default_rng(13)
     q, v = cfg.simulation.q0.copy(), np.zeros(2)
-    tau, f = np.zeros(2), np.zeros(2)
+    tau = None
     for k in range(3000):
-        est = obs.update(q, v, tau, f)
-        if cfg.observer.projection == "box":
-            assert np.all(est.w >= cfg.observer.lower - 1e-12)
-            assert np.all(est.w <= cfg.observer.upper + 1e-12)
-        else:
-            assert np.linalg.norm(est.w) <= cfg.observer.radius * (1 + 1e-12)
-        assert np.all(np.isfinite(est.w))
         # random motion, torques, and force readings with 1e6 N spikes
+        f = rng.normal(0, 10.0, 2) + (1e6 * rng.choice([-1, 1], 2) if k % 7 == 0 else 0.0)
+        est = obs.update(k * DT, q, v, tau, f)
+        assert cfg.observer.projection.contains(est.w)
+        assert np.all(np.isfinite(est.w))
         q = q + rng.normal(0, 1e-3, 2)
         v = rng.normal(0, 1.0, 2)
         tau = rng.normal(0, 50.0, 2)
-        f = rng.normal(0, 10.0, 2) + (1e6 * rng.choice([-1, 1], 2) if k % 7 == 0 else 0.0)
     assert obs.alarm  # such input is a fault by any measure
 
 
-def test_estimate_is_frozen_inside_the_dead_zone():
+def test_estimate_moves_only_outside_the_dead_zone():
     obs, robot, cfg = _observer(
-        ["observer.gate=none", "observer.dead_zone={kind: constant, value: 0.3}"]
+        ["observer.gate=none", "observer.dead_zone={kind: constant, value: 0.05}"]
     )
     rng = np.random.default_rng(14)
     q, v = cfg.simulation.q0.copy(), np.zeros(2)
-    w_frozen = None
-    inside = 0
-    for _ in range(500):
-        before = obs.w.copy()
-        est = obs.update(q, v, robot.gravity(q), rng.normal(0, 3.0, 2))
-        if est.residual <= est.dead_zone:
-            inside += 1
-            assert not est.adapting
-            np.testing.assert_array_equal(est.w, before)
-            w_frozen = est.w
-        q = q + rng.normal(0, 1e-4, 2)
-    assert inside > 400 and w_frozen is not None
-    np.testing.assert_array_equal(obs.w, np.zeros(2))  # never left the dead zone
+    inside = outside = 0
+    tau = None
+    for k in range(600):
+        before = obs.w
+        # gravity compensation plus a torque disturbance that is sometimes large
+        f = rng.normal(0, 3.0, 2)
+        est = obs.update(k * DT, q, v, tau, f)
+        if k:
+            if est.residual <= est.dead_zone:
+                inside += 1
+                assert not est.adapting
+                np.testing.assert_array_equal(est.w, before)
+            else:
+                outside += 1
+                assert est.adapting and not np.array_equal(est.w, before)
+        tau = robot.gravity(q) + (rng.normal(0, 20.0, 2) if k % 50 < 5 else 0.0)
+        q = q + rng.normal(0, 1e-5, 2)
+    assert inside > 100 and outside > 20, (inside, outside)
 
 
 @pytest.mark.parametrize(
@@ -109,7 +122,7 @@ def test_bound_threshold_bounds_the_residual_when_healthy(assignments):
     ratio = r.series["residual"] / r.series["threshold"]
     assert ratio.max() < 1.0, ratio.max()
     assert ratio.max() > 0.3  # and is not vacuous
-    assert r.summary["false_alarms"] == 0 and r.summary["max_estimate_norm_before_fault"] == 0.0
+    assert r.summary.false_alarms == 0 and r.summary.max_estimate_norm_before_fault == 0.0
 
 
 def test_paper_threshold_filters_eq27_with_the_slowest_gain():
@@ -117,12 +130,14 @@ def test_paper_threshold_filters_eq27_with_the_slowest_gain():
         ["observer.dead_zone={kind: paper, upsilon: 0.01}", "observer.gate=none"]
     )
     q, v = cfg.simulation.q0.copy(), np.array([1.0, 1.0])  # both outside Upsilon: 10.0
-    for _ in range(200):
-        est = obs.update(q, v, np.zeros(2), np.zeros(2))
+    tau = None
+    for k in range(200):
+        est = obs.update(k * DT, q, v, tau, np.zeros(2))
+        tau = np.zeros(2)
     # Eq. (25): epsilon -> omega / lambda_m = 10 / 200 = 0.05, the paper's constant
-    lam_m, dt = 200.0, 1e-3
-    expected = 10.0 / lam_m * (1 - np.exp(-lam_m * dt * 199))
-    assert est.dead_zone == pytest.approx(expected, rel=1e-9)
+    lam_m = 200.0
+    expected = 10.0 / lam_m * (1 - np.exp(-lam_m * DT * 199))
+    assert est.dead_zone == pytest.approx(expected, rel=1e-12)
 
 
 def _continuous_reference(robot, cfg, qs, vs, taus, fs, dt, substeps=200):
@@ -145,8 +160,7 @@ def _continuous_reference(robot, cfg, qs, vs, taus, fs, dt, substeps=200):
         def rhs(s, z, x0=x0, x1=x1, acc0=acc0, H=H, k=k):
             xh, ww = z[: 2 * n], z[2 * n :]
             x = x0 + (x1 - x0) * (s / dt)
-            v_lin = x[n:]
-            f = np.concatenate([v_lin, acc0 + H @ (fs[k - 1] - ww)])
+            f = np.concatenate([x[n:], acc0 + H @ (fs[k - 1] - ww)])
             e = x - xh
             return np.concatenate([lam * e + f, -Gamma @ (H.T @ e[n:])])
 
@@ -164,29 +178,34 @@ def _continuous_reference(robot, cfg, qs, vs, taus, fs, dt, substeps=200):
     return np.array(out_w), np.array(out_e)
 
 
+def _replay(robot, cfg, s):
+    """The simulated run's samples through the streaming observer; its w and e per sample."""
+    obs = fdi.FaultObserver(robot, cfg)
+    w, e = [], []
+    for k in range(len(s["t"])):
+        obs.update(
+            s["t"][k], s["q"][k], s["v"][k], s["tau"][k - 1] if k else None, s["f_measured"][k]
+        )
+        w.append(obs.w)
+        e.append(obs.state.e.copy())
+    return np.array(w), np.array(e)
+
+
 def test_discrete_observer_matches_fine_step_continuous_integration():
     cfg = load_config(IDEAL, ["simulation.horizon=0.4", "fault.onset=0.1", "observer.gate=none"])
     run = fdi.simulate(cfg, "fault", ideal=True)
     robot = cfg.robot.build()
     s = run.series
-    dt = cfg.simulation.dt
     w_ref, e_ref = _continuous_reference(
-        robot, cfg.observer, s["q"], s["v"], s["tau"], s["f_measured"], dt
+        robot, cfg.observer, s["q"], s["v"], s["tau"], s["f_measured"], DT
     )
-    # replay the same samples through the streaming observer and keep its state e = x - xhat
-    obs = fdi.FaultObserver(robot, cfg.observer, dt)
-    w, e = [], []
-    for k in range(len(s["t"])):
-        prev = (s["tau"][k - 1], s["f_measured"][k - 1]) if k else (None, None)
-        obs.update(s["q"][k], s["v"][k], *prev)
-        w.append(obs.w.copy())
-        e.append(np.concatenate([obs.e_q, obs.e_v]))
-    np.testing.assert_array_equal(np.array(w), s["w"])  # the replay is the simulated run
-    # at the paper's Lambda and Gamma, dt = 1 ms, through the fast rise after the fault:
-    # within 1 % of |[10, 8]| N at every sample, and 1e-4 N once settled
-    np.testing.assert_allclose(np.array(w), w_ref, atol=0.01 * np.hypot(10.0, 8.0))
-    assert np.abs(np.array(w)[-1] - w_ref[-1]).max() < 1e-4
-    np.testing.assert_allclose(np.array(e), e_ref, atol=2e-3)  # peak |e| is 0.066
+    w, e = _replay(robot, cfg.observer, s)
+    np.testing.assert_array_equal(w, s["w"])  # the streaming observer is the simulated one
+    # the figures of docs/paper.md ("Discrete time"), at the paper's Lambda and Gamma, dt =
+    # 1 ms, through the fast rise after the fault (peak |e| 0.066)
+    assert np.abs(w - w_ref).max() < 0.085  # [N], 0.7 % of |[10, 8]|
+    assert np.abs(w[-1] - w_ref[-1]).max() < 1.5e-5  # 0.3 s after the onset
+    assert np.abs(e - e_ref).max() < 1.05e-3
 
 
 def test_linear_part_is_exact_at_the_papers_lambda():
@@ -202,15 +221,130 @@ def test_linear_part_is_exact_at_the_papers_lambda():
     )
     s = fdi.simulate(cfg, "fault", ideal=True).series
     _, e_ref = _continuous_reference(
-        cfg.robot.build(), cfg.observer, s["q"], s["v"], s["tau"], s["f_measured"], 1e-3
+        cfg.robot.build(), cfg.observer, s["q"], s["v"], s["tau"], s["f_measured"], DT
     )
     np.testing.assert_allclose(s["residual"], np.linalg.norm(e_ref, axis=1), rtol=0, atol=1e-9)
 
 
-def test_gains_of_the_wrong_shape_are_a_config_error():
+def test_an_unfaulted_axis_stays_unisolated():
+    # UR5's fault directions are nearly isotropic (cond(S) = 3.8): w moves almost straight
+    # to the fault, and the axes without one stay under the isolation level
+    over = ["simulation.horizon=0.6", "fault.onset=0.3", "fault.value=[10.0, 0.0, 0.0]"]
+    r = fdi.simulate(load_config(CONFIGS / "ur5.yaml", over), "fault", ideal=True)
+    assert r.summary.detected and r.summary.isolated_axes == ["x"]
+    assert np.abs(r.series["w"][:, 1:]).max() < 1.0
+
+
+def test_detection_start_arms_the_alarm_late():
+    # a constant threshold below the transient of the start: it alarms at once, unless the
+    # alarm is armed only from detection_start (the paper's T)
+    base = [
+        "simulation.horizon=0.3",
+        "fault.onset=0.2",
+        "observer.detection={kind: constant, value: 1.0e-6}",
+    ]
+    early = fdi.simulate(load_config(REAL, base), "healthy").summary
+    late = fdi.simulate(
+        load_config(REAL, [*base, "observer.detection_start=0.5"]), "healthy"
+    ).summary
+    assert early.false_alarms >= 1 and late.false_alarms == 0
+
+
+def test_gains_of_the_wrong_shape_are_refused():
     from dataclasses import replace
 
     cfg = load_config(REAL)
     bad = replace(cfg.observer, Lambda=np.ones(3))
-    with pytest.raises(fdi.ConfigError, match=r"observer gains: Lambda \(3,\) and Gamma"):
-        fdi.FaultObserver(cfg.robot.build(), bad, 1e-3)
+    with pytest.raises(fdi.FdiError, match=r"observer gains: Lambda \(3,\) and Gamma"):
+        fdi.FaultObserver(cfg.robot.build(), bad)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            (0.001, np.zeros(3), np.zeros(2), None, np.zeros(2)),
+            "update: q has shape (3,), expected (2,)",
+        ),
+        (
+            (0.001, np.zeros(2), np.zeros(2), np.zeros(1), np.zeros(2)),
+            "update: tau has shape (1,), expected (2,)",
+        ),
+        ((0.001, np.zeros(2), np.zeros(2), None, 1.0), "update: f has shape (), expected (2,)"),
+        (
+            (0.0, np.zeros(2), np.zeros(2), None, np.zeros(2)),
+            "update: t = 0.0 s is not after the previous sample's 0.0 s",
+        ),
+        (
+            (float("nan"), np.zeros(2), np.zeros(2), None, np.zeros(2)),
+            "update: t = nan, expected a finite time",
+        ),
+    ],
+)
+def test_update_refuses_bad_input_with_a_clear_message(args, message):
+    obs, _, _ = _observer()
+    obs.update(0.0, np.zeros(2), np.zeros(2), None, np.zeros(2))
+    with pytest.raises(fdi.FdiError, match=re.escape(message)):
+        obs.update(*args)
+
+
+def test_a_non_finite_sample_is_skipped_and_flagged():
+    obs, robot, cfg = _observer()
+    q = cfg.simulation.q0
+    obs.update(0.0, q, np.zeros(2), None, np.zeros(2))
+    before = obs.state.e.copy(), obs.w
+    est = obs.update(0.001, q, np.array([np.nan, 0.0]), robot.gravity(q), np.zeros(2))
+    assert not est.valid and np.all(np.isfinite(est.w))
+    np.testing.assert_array_equal(obs.state.e, before[0])
+    est = obs.update(0.002, q, np.zeros(2), robot.gravity(q), np.array([np.inf, 0.0]))
+    assert not est.valid
+    est = obs.update(0.003, q, np.zeros(2), robot.gravity(q), np.zeros(2))
+    assert est.valid and np.isfinite(est.residual)
+
+
+def test_acknowledge_clears_the_alarm_and_keeps_the_estimate():
+    cfg = load_config(IDEAL, ["simulation.horizon=0.8", "fault.onset=0.3"])
+    r = fdi.simulate(cfg, "fault", ideal=True)
+    s = r.series
+    obs = fdi.FaultObserver(cfg.robot.build(), cfg.observer)
+    for k in range(len(s["t"])):
+        est = obs.update(
+            s["t"][k], s["q"][k], s["v"][k], s["tau"][k - 1] if k else None, s["f_measured"][k]
+        )
+    assert est.alarm and np.linalg.norm(est.w) > 10.0
+    w = obs.w
+    obs.acknowledge()
+    assert not obs.alarm and obs.detection_time is None
+    np.testing.assert_array_equal(obs.w, w)
+    assert not obs.state.isolated.any()
+
+
+def test_observer_from_the_robot_and_observer_sections_alone(tmp_path):
+    import yaml
+
+    data = yaml.safe_load((CONFIGS / "panda.yaml").read_text())
+    path = tmp_path / "panda_observer.yaml"
+    path.write_text(yaml.safe_dump({"robot": data["robot"], "observer": data["observer"]}))
+    assert "simulation" not in path.read_text() and "controller" not in path.read_text()
+    obs = fdi.FaultObserver.from_config(
+        path, ["observer.posture=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]"]
+    )
+    full = fdi.load_config(CONFIGS / "panda.yaml")
+    np.testing.assert_allclose(obs.cfg.Gamma, full.observer.Gamma, rtol=1e-12)
+    np.testing.assert_array_equal(obs.cfg.Lambda, full.observer.Lambda)
+    est = obs.update(0.0, full.simulation.q0, np.zeros(7), None, np.zeros(3))
+    assert est.residual == 0.0 and not est.alarm
+
+
+def test_passive_observers_run_beside_the_active_one():
+    cfg = load_config(IDEAL, ["simulation.horizon=0.6", "fault.onset=0.3"])
+    same = cfg.observer
+    slow = load_config(IDEAL, ["observer.gamma=[100.0, 100.0]"]).observer
+    r = fdi.simulate(cfg, "accommodated", ideal=True, passive=[same, slow])
+    twin, other = r.passive
+    assert twin.detection_time == r.summary.detection_time
+    np.testing.assert_array_equal(twin.w, r.summary.fault_estimate_final)
+    # the passive observer with a small Gamma is slower, and changed nothing in the loop
+    assert np.linalg.norm(other.w - [10.0, 8.0]) > 1.0
+    alone = fdi.simulate(cfg, "accommodated", ideal=True)
+    np.testing.assert_array_equal(alone.series["tau"], r.series["tau"])

@@ -47,9 +47,26 @@ def test_task_error_is_the_log_map_of_the_rotation_error(posed):
     R_d = pin.exp3(delta) @ T.R
     p_d = T.p.copy()
     p_d[:3] += [0.01, -0.02, 0.03]
-    err = posed.task_error(p_d, R_d, T.p, T.R)
+    cfg = fdi.load_config(CONFIGS / "ur5.yaml")
+    ctrl = fdi.ImpedanceController(posed, _six(cfg.controller), 1e-3, q)
+    zero = np.zeros(6)
+    err = ctrl.step(q, np.zeros(posed.nv), T, fdi.Reference(p_d, zero, zero, R_d), zero, zero).error
     np.testing.assert_allclose(err[:3], [0.01, -0.02, 0.03], atol=1e-12)
     np.testing.assert_allclose(err[3:], delta, atol=1e-12)  # exact, not a small-angle guess
+
+
+def _six(ctrl):
+    """The UR5 config's controller in a 6-D task (the gains are per axis)."""
+    from dataclasses import replace
+
+    return replace(
+        ctrl,
+        Md=np.eye(6) * 2.0,
+        Bd=np.eye(6) * 60.0,
+        Kd=np.eye(6) * 500.0,
+        Kp=np.eye(6) * 5000.0,
+        Kv=np.eye(6) * 200.0,
+    )
 
 
 def _pose_config(extra=()):
@@ -92,15 +109,16 @@ def test_objective_5_for_a_rotation_step_on_an_exact_model():
 def test_wrench_bias_is_identified_on_a_six_axis_task():
     cfg = _pose_config(["simulation.horizon=2.0"])
     s = fdi.simulate(cfg, "accommodated", ideal=True).summary
-    assert s["detected"] and s["detection_delay"] <= 0.005
+    assert s.detected and s.detection_delay <= 0.005
     np.testing.assert_allclose(
-        s["fault_estimate_final"], [10.0, 8.0, -6.0, 1.0, -0.5, 0.5], rtol=0.02, atol=0.01
+        s.fault_estimate_final, [10.0, 8.0, -6.0, 1.0, -0.5, 0.5], rtol=0.02, atol=0.01
     )
-    assert {"x", "y", "z", "rx"} <= set(s["isolated_axes"])
+    assert {"x", "y", "z", "rx"} <= set(s.isolated_axes)
 
 
 def test_moving_rotation_entries_are_refused():
     with pytest.raises(
-        fdi.ConfigError, match=r"trajectory: rotation entries \[3, 4, 5\] of task 'xyzrpy' are held"
+        fdi.ConfigError,
+        match=r"trajectory.amplitude: rotation entries \[3, 4, 5\] are held \(R_d = exp3",
     ):
         _pose_config(["trajectory={kind: sine, amplitude: 0.01, frequency: 0.5}"])

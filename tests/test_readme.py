@@ -17,8 +17,9 @@ def test_readme_python_example_runs(monkeypatch, capsys):
     namespace: dict[str, object] = {}
     exec(compile(blocks[0], "README.md", "exec"), namespace)
     estimate = namespace["estimate"]
-    assert estimate.alarm is False and estimate.residual == 0.0  # first sample: xhat = x
-    detection_time, _w = capsys.readouterr().out.split(" ", 1)
+    # at rest under gravity compensation nothing is unexplained: xhat tracks x exactly
+    assert estimate.alarm is False and estimate.valid and estimate.residual < 1e-12
+    detection_time, _w = capsys.readouterr().out.splitlines()[0].split(" ", 1)
     assert 2.0 < float(detection_time) < 2.2
 
 
@@ -45,9 +46,16 @@ def test_arms_worked_example_runs_and_gives_the_documented_numbers(tmp_path, mon
     np.testing.assert_allclose(
         np.linalg.svd(T.J, compute_uv=False), [0.768, 0.627, 0.29], atol=5e-3
     )
-    np.testing.assert_allclose(lam[6:], [358, 300, 1111, 300, 300, 358], atol=1.0)
+    np.testing.assert_allclose(lam[6:], [358, 300, 1111, 300, 300, 358], atol=1.0)  # as printed
+    # the Lambda rule: lambda_i = minimum max(1, |b_i|^2 / median |b_j|^2), b_i rows of M^-1 J^T
+    b2 = np.sum((T.Minv @ T.J.T) ** 2, axis=1)
+    np.testing.assert_allclose(lam[6:], 300.0 * np.maximum(1.0, b2 / np.median(b2)), rtol=1e-12)
     assert np.linalg.cond(S) == pytest.approx(3.8, abs=0.05)
     tc = namespace["implied_time_constants"](
         namespace["robot"], namespace["q0"], lam[6:], namespace["G"]
     )
-    np.testing.assert_allclose(tc, [0.0119, 0.0113, 0.0105], atol=1e-4)
+    # Gamma = (S + rho s_max I)^-1 / tau shares S's eigenvectors: each direction settles with
+    # tau (s_i + rho s_max) / s_i (tau = 0.01 s, rho = 0.05)
+    s = np.linalg.eigvalsh(S)
+    np.testing.assert_allclose(tc, np.sort(0.01 * (s + 0.05 * s.max()) / s)[::-1], rtol=1e-9)
+    np.testing.assert_allclose(tc, [0.0119, 0.0113, 0.0105], atol=1e-4)  # as docs/arms.md says

@@ -1,4 +1,4 @@
-"""The simulator, the plant, fault profiles, the CLI and the written results."""
+"""The simulator, the plant, the CLI and the written results."""
 
 from __future__ import annotations
 
@@ -9,30 +9,16 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi import cli
+from fdi import cli, sim
 from fdi.config import load_config
-from fdi.faults import SensorFault
 from fdi.plots import FIGURES
 from fdi.results import atomic_write
+from fdi.series import SERIES
 
 from .conftest import CONFIGS
 
 REAL = CONFIGS / "reyes_kelly.yaml"
 IDEAL = CONFIGS / "reyes_kelly_ideal.yaml"
-REQUIRED_SERIES = (
-    "t",
-    "q",
-    "v",
-    "tau",
-    "f_true",
-    "f_measured",
-    "fault_true",
-    "w",
-    "residual",
-    "threshold",
-    "alarm",
-    "xi_true",
-)
 
 
 def test_plant_rk4_converges_with_substeps():
@@ -44,39 +30,61 @@ def test_plant_rk4_converges_with_substeps():
     np.testing.assert_allclose(finals[0], finals[1], atol=1e-7)
 
 
+def test_the_stiffness_check_predicts_the_substeps_a_plant_needs():
+    # Z1's wrist friction is stiff: the check asks for 17 substeps, and the result moves
+    # with the step below that (2 substeps) but not above it (docs/arms.md)
+    from fdi.plant import stiffness
+
+    cfg = load_config(CONFIGS / "z1.yaml", ["simulation.horizon=0.6", "fault.onset=0.3"])
+    robot = cfg.robot.build()
+    st = stiffness(robot.with_mass_scale(1.05), cfg.plant, cfg.simulation.q0, 1e-3)
+    assert st.joint == "joint6" and st.substeps == 17
+    runs = {}
+    for sub in (2, 17, 34):
+        c = load_config(
+            CONFIGS / "z1.yaml",
+            ["simulation.horizon=0.6", "fault.onset=0.3", f"plant.substeps={sub}"],
+        )
+        runs[sub] = fdi.simulate(c, "accommodated", robot=robot).series["q"][-1]
+    assert np.abs(runs[17] - runs[34]).max() < 1e-5
+    assert np.abs(runs[2] - runs[34]).max() > 10 * np.abs(runs[17] - runs[34]).max()
+
+
+def test_too_few_substeps_warn_in_one_line(caplog):
+    cfg = load_config(CONFIGS / "z1.yaml", ["simulation.horizon=0.01", "plant.substeps=2"])
+    with caplog.at_level("WARNING", logger="fdi"):
+        fdi.simulate(cfg, "healthy")
+    [line] = [r.getMessage() for r in caplog.records]
+    assert line.startswith("fdi: z1: joint joint6 is stiff") and "it needs 17" in line
+
+
 def test_coulomb_friction_opposes_motion_with_the_papers_magnitudes():
     cfg = load_config(REAL)
-    plant = fdi.Plant(cfg.robot.build(), cfg.plant)
-    np.testing.assert_allclose(plant.coulomb(np.array([1.0, 1.0])), [7.170, 1.734], rtol=1e-12)
-    np.testing.assert_allclose(plant.coulomb(np.array([-1.0, -1.0])), [-8.049, -1.734], rtol=1e-12)
-    np.testing.assert_array_equal(plant.coulomb(np.zeros(2)), 0.0)
-    assert not fdi.Plant(cfg.robot.build(), cfg.plant, ideal=True).coulomb(np.ones(2)).any()
-
-
-def _fault(kind, **extra):
-    cfg = load_config(
-        REAL,
-        [f"fault={{kind: {kind}, onset: 1.0, {', '.join(f'{k}: {v}' for k, v in extra.items())}}}"],
+    robot = cfg.robot.build()
+    plant = fdi.Plant(robot, fdi.plant.plant_params(cfg.plant, robot.damping))
+    viscous = robot.damping
+    np.testing.assert_allclose(
+        plant.friction(np.array([1.0, 1.0])) - viscous, [7.170, 1.734], rtol=1e-12
     )
-    return SensorFault(cfg.fault, np.random.default_rng(0), 1e-3)
+    np.testing.assert_allclose(
+        plant.friction(np.array([-1.0, -1.0])) + viscous, [-8.049, -1.734], rtol=1e-12
+    )
+    np.testing.assert_array_equal(plant.friction(np.zeros(2)), 0.0)
+    ideal = fdi.Plant(robot, fdi.plant.plant_params(cfg.plant, robot.damping, ideal=True))
+    np.testing.assert_allclose(ideal.friction(np.ones(2)), viscous, rtol=1e-15)
 
 
-def test_fault_profiles():
-    f = np.array([3.0, -2.0])
-    bias = _fault("bias", value="[10.0, 8.0]")
-    np.testing.assert_array_equal(bias(0.999, f), f)
-    np.testing.assert_array_equal(bias(1.0, f), f + [10.0, 8.0])
-    drift = _fault("drift", value="[10.0, 8.0]", duration=2.0)
-    np.testing.assert_allclose(drift(2.0, f), f + [5.0, 4.0])
-    np.testing.assert_allclose(drift(9.0, f), f + [10.0, 8.0])
-    gain = _fault("gain", scale=1.5)
-    np.testing.assert_allclose(gain(1.5, f), 1.5 * f)
-    stuck = _fault("stuck")
-    np.testing.assert_array_equal(stuck(1.0, f), f)
-    np.testing.assert_array_equal(stuck(2.0, 10 * f), f)
-    spikes = _fault("spikes", value="1.0e+6", period=0.1)
-    hits = [t for t in np.arange(1000, 1300) * 1e-3 if spikes(t, f)[0] > 1e5]
-    np.testing.assert_allclose(hits, [1.0, 1.1, 1.2], atol=1e-9)
+def test_the_hand_is_a_state_dependent_force_on_the_plant():
+    # a stiff hand anchored 2 cm away pulls the arm there: at rest, with the controller's
+    # own stiffness Kd in series, the end effector settles where the forces balance
+    over = [
+        "simulation.horizon=2.0",
+        "interaction={kind: hand, stiffness: 500.0, damping: 50.0, offset: [0.02, 0.0]}",
+    ]
+    r = fdi.simulate(load_config(IDEAL, over), "healthy", ideal=True)
+    p, p0 = r.series["p"], r.series["p"][0]
+    # Kd = 500 N/m against the hand's 500 N/m: the arm goes half way to the anchor
+    np.testing.assert_allclose(p[-1] - p0, [0.01, 0.0], atol=2e-4)
 
 
 def test_every_output_and_figure_is_written(tmp_path, capsys):
@@ -88,29 +96,37 @@ def test_every_output_and_figure_is_written(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary["scenarios"]) == {"healthy", "fault", "accommodated"}
     assert summary["fdi_version"] == fdi.__version__
+    fields = set(fdi.Summary.__dataclass_fields__)
     for scenario, s in summary["scenarios"].items():
-        for key in (
-            "fault_onset",
-            "detected",
-            "detection_time",
-            "false_alarms",
-            "isolated_axes",
-            "fault_true_final",
-            "fault_estimate_final",
-            "identification_error_final",
-            "max_estimate_norm_before_fault",
-            "impedance_error_rms_after_fault",
-            "impedance_error_final",
-            "wall_time_s",
-            "realtime_factor",
-        ):
-            assert key in s, (scenario, key)
+        assert set(s) == fields, scenario
         data = np.load(out / f"{scenario}.npz")
-        for key in REQUIRED_SERIES:
-            assert key in data and len(data[key]) == 2501
-        header = (out / f"{scenario}.csv").read_text().splitlines()[0].split(",")
-        assert header[:3] == ["t", "q_0", "q_1"] and "xi_true_1" in header
+        assert set(data.files) == {x.name for x in SERIES}
+        assert all(len(data[k]) == 2501 for k in data.files)
+        lines = (out / f"{scenario}.csv").read_text().splitlines()
+        header = lines[0].split(",")
+        assert header[:3] == ["t", "q_joint1", "q_joint2"] and "xi_true_y" in header
+        # full precision: the CSV reads back to the very same doubles
+        table = np.loadtxt(out / f"{scenario}.csv", delimiter=",", skiprows=1)
+        np.testing.assert_array_equal(table[:, header.index("w_x")], data["w"][:, 0])
     assert "results in" in capsys.readouterr().out
+
+
+def test_one_scenario_ideal_reference_engine_and_version(tmp_path, capsys):
+    out = tmp_path / "one"
+    argv = ["--robot", str(REAL), "--out", str(out), "--scenario", "fault", "--ideal"]
+    assert (
+        cli.main([*argv, "--no-plots", "--engine", "reference", "--set", "simulation.horizon=0.3"])
+        == 0
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["scenarios"]) == ["fault"] and summary["ideal"] is True
+    assert summary["scenarios"]["fault"]["engine"] == "reference"
+    assert not list(out.glob("*.png")) and not (out / "healthy.npz").exists()
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        cli._parser().parse_args(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"fdi {fdi.__version__}"
+    assert cli.main(["--version"]) == 0
 
 
 @pytest.mark.parametrize(
@@ -130,9 +146,11 @@ def test_every_output_and_figure_is_written(tmp_path, capsys):
             "fdi-sim: error: --set: got 'simulation.dt', expected key.path=value",
         ),
         (["--set", "simulation.dt=[1"], "fdi-sim: error: --set simulation.dt: not valid YAML"),
+        (["--scenario", "nope"], "fdi-sim: error: argument --scenario: invalid choice: 'nope'"),
+        (["--bogus"], "fdi-sim: error: unrecognized arguments: --bogus"),
     ],
 )
-def test_bad_set_values_exit_2_with_one_clear_line(argv, line, capsys, tmp_path):
+def test_bad_arguments_exit_2_with_one_clear_line(argv, line, capsys, tmp_path):
     rc = cli.main(["--robot", str(REAL), "--out", str(tmp_path), *argv])
     err = capsys.readouterr().err
     assert rc == 2
@@ -147,18 +165,18 @@ def test_missing_config_exits_2(capsys):
 
 
 def test_interrupted_run_keeps_what_finished(tmp_path, monkeypatch):
+    real_advance = sim.advance
     calls = {"n": 0}
-    real_step = fdi.Plant.step
 
-    def interrupting_step(self, *args, **kwargs):
+    def interrupting(R, k_end):
+        # the first two calls of a run are the compile trigger and its first chunk; the
+        # second run (fault) is interrupted during its second chunk
         calls["n"] += 1
-        # the healthy run takes 2500 plant steps (its first 2000, before the fault, shared
-        # with the other two); the fault run then continues from sample 2000
-        if calls["n"] == 2500 + 300:
+        if R.params.faulty and int(R.status[0]) >= sim.CHUNK:
             raise KeyboardInterrupt
-        return real_step(self, *args, **kwargs)
+        return real_advance(R, k_end)
 
-    monkeypatch.setattr(fdi.Plant, "step", interrupting_step)
+    monkeypatch.setattr(sim, "advance", interrupting)
     out = tmp_path / "run"
     rc = cli.main(
         ["--robot", str(REAL), "--out", str(out), "--no-plots", "--set", "simulation.horizon=2.5"]
@@ -167,7 +185,7 @@ def test_interrupted_run_keeps_what_finished(tmp_path, monkeypatch):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["scenarios"]["healthy"]["completed"] is True
     assert summary["scenarios"]["fault"]["completed"] is False
-    assert len(np.load(out / "fault.npz")["t"]) == 2300  # samples 0..2299 were recorded
+    assert len(np.load(out / "fault.npz")["t"]) == sim.CHUNK  # the samples before the stop
     assert "accommodated" not in summary["scenarios"]
     assert not list(out.glob(".*"))  # no temporary files left behind
 
@@ -184,29 +202,21 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     assert not target.exists() and not list(tmp_path.iterdir())
 
 
-def test_divergence_is_a_clear_error():
+@pytest.mark.parametrize("engine", fdi.ENGINES)
+def test_divergence_is_a_clear_error(engine):
     cfg = load_config(
         IDEAL, ["simulation.horizon=0.5", "simulation.dt=0.05", "controller.kp=5.0e+6"]
     )
-    with pytest.raises(fdi.SimulationError, match=r"healthy: the state became non-finite at t ="):
-        fdi.simulate(cfg, "healthy", ideal=True)
+    with pytest.raises(fdi.SimulationError, match=r"healthy: the state .* at t = "):
+        fdi.simulate(cfg, "healthy", ideal=True, engine=engine)
 
 
-@pytest.mark.parametrize(
-    "assignments",
-    [
-        [],  # Coulomb friction: the forked runs
-        ["plant.force_noise_std=0.5", "fault={kind: noise, onset: 1.0, std: 2.0}"],  # rng forks
-        ["observer.detection={kind: constant, value: 1.0e-9}"],  # alarm before onset: no fork
-    ],
-)
-def test_shared_prefix_gives_exactly_the_separate_runs(assignments):
-    cfg = load_config(REAL, ["simulation.horizon=1.5", "fault.onset=1.0", *assignments])
-    together = {r.name: r for r in fdi.simulate_all(cfg)}
-    assert list(together) == list(fdi.SCENARIOS)
-    for name in fdi.SCENARIOS:
-        alone = fdi.simulate(cfg, name)
-        for key, series in alone.series.items():
-            np.testing.assert_array_equal(together[name].series[key], series, err_msg=key)
-        for key in ("detected", "detection_time", "false_alarms", "fault_estimate_final"):
-            assert together[name].summary[key] == alone.summary[key], key
+def test_unrecorded_runs_keep_the_same_summary():
+    cfg = load_config(REAL, ["simulation.horizon=2.5"])
+    a = fdi.simulate(cfg, "accommodated")
+    b = fdi.simulate(cfg, "accommodated", record=False)
+    assert b.series == {}
+    da, db = a.summary.to_dict(), b.summary.to_dict()
+    for key in ("wall_time_s", "realtime_factor"):
+        da.pop(key), db.pop(key)
+    assert da == db

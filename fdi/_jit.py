@@ -1,0 +1,59 @@
+"""The one decorator of fdi's compiled kernels.
+
+``kernel`` compiles with numba, caches the machine code beside the source (so later
+processes load it in about two seconds instead of compiling for a minute), releases the
+GIL, and switches off numba's reference counting. The kernels allocate nothing and write
+into arrays their callers own, so they need no reference counting; with it, every read of
+an array inside a record costs an atomic increment and decrement, which cost more than
+the arithmetic (3.1 against 1.7 us for the paper arm's model terms, measured here). A
+function that allocates and spreads work over threads (the batch driver) uses ``parallel``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba import njit
+
+__all__ = ["CACHE_DIR", "as_array", "kernel", "parallel"]
+
+
+def _cache_dir() -> str:
+    """Where compiled kernels are cached: a folder per version of fdi's sources.
+
+    numba invalidates a cached function only when its own file changes, but a kernel
+    inlines kernels of other modules; keying the folder by a hash of every module of the
+    package makes any change recompile everything. The base is $FDI_CACHE_DIR, else
+    $XDG_CACHE_HOME/fdi/numba (~/.cache/fdi/numba); delete it to reclaim the space.
+    """
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    base = os.environ.get("FDI_CACHE_DIR")
+    if not base:
+        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = os.path.join(xdg, "fdi", "numba")
+    return os.path.join(base, digest.hexdigest()[:16])
+
+
+CACHE_DIR = _cache_dir()
+# read by numba when each kernel below is decorated, so it must be set before them
+numba.config.CACHE_DIR = CACHE_DIR
+
+kernel = njit(cache=True, nogil=True, _nrt=False)
+parallel = njit(cache=True, nogil=True, parallel=True)
+
+
+def as_array(a: object, dtype: type = float) -> np.ndarray:
+    """``a`` as a C-contiguous, writable array: the one array type the kernels are built for.
+
+    Config arrays are read-only, and numba compiles a second version of every kernel for
+    read-only arrays; a copy is made only when the array is not already of the right kind.
+    """
+    x = np.ascontiguousarray(a, dtype=dtype)
+    return x if x.flags.writeable else x.copy()

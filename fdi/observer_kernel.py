@@ -1,0 +1,386 @@
+"""The PI fault observer of Section 4.2 (Eqs. 13, 16-18) as one compiled step.
+
+Continuous model (13), with h(x) = [0; -M^-1 J^T]:
+
+    xhat' = Lambda (x - xhat) + f(x, u) + h(x) (f_hat - w)
+    w'    = Phi{ -Gamma h(x)^T D(x - xhat) } = Phi{ Gamma J M^-1 D_v(e) }
+
+Discretisation (docs/paper.md, "Discrete time"): over one period the measured state is
+taken as a first-order hold between samples and u, w and the model terms as a zero-order
+hold at the start; the force reading as a zero- or first-order hold (``force_hold``). The
+estimation error e = x - xhat then obeys exactly
+
+    e_k = Phi e_{k-1} + Psi (s_k - c_k),   Phi = exp(-Lambda dt), Psi = Lambda^-1 (I - Phi),
+
+where s_k is the state's mean rate over the period and c_k the model's prediction of it.
+The integral of e over the period, from the same solution, drives w, which is then
+projected onto U. ``observer_step`` is the one implementation: the streaming
+``FaultObserver`` and both simulation engines call it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ._jit import kernel
+from .linalg import solve
+from .projection import project
+from .records import ObserverConfig
+from .rigid_body import Terms
+from .thresholds import threshold_advance, threshold_value
+
+__all__ = [
+    "ObserverParams",
+    "ObserverState",
+    "new_observer_state",
+    "observer_params",
+    "observer_step",
+    "reset_observer_state",
+]
+
+# scalars of ObserverState.scal
+HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN = range(8)
+# rows of ObserverState.coef, each (2n,): the discrete coefficients at the period dt
+PHI, PSI, INT_D, RAMP_L, RAMP_K = range(5)
+# entries of ObserverState.out
+RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING = range(4)
+
+
+class ObserverParams(NamedTuple):
+    """Everything fixed about one observer, as the kernel reads it."""
+
+    lam: np.ndarray  # (2n,) diagonal of Lambda [1/s]
+    gamma: np.ndarray  # (m, m) learning rate
+    tau_bar: np.ndarray  # (n,) declared torque bound / (1 - mass_error) [N m]
+    f_bar: np.ndarray  # (m,) declared force-sensor bound [N]
+    model_gain: float  # mass_error / (1 - mass_error)
+    dz_code: int  # dead-zone threshold kind and parameters
+    dz_p: np.ndarray
+    det_code: int  # detection threshold kind and parameters
+    det_p: np.ndarray
+    proj_code: int  # fault set kind and parameters
+    proj_p: np.ndarray
+    gated: bool  # w adapts only once the alarm latched
+    isolation: float  # [N]
+    detection_start: float  # [s]
+    first_order_force: bool  # the force over a period is the mean of its end readings
+    persistence: int  # samples in a row over the threshold that latch the alarm
+    uses_bound: bool  # some threshold is built from the declared uncertainty
+
+
+class ObserverState(NamedTuple):
+    """Everything that changes, plus the kernel's scratch; one per observer."""
+
+    w: np.ndarray  # (m,) fault estimate [N]
+    e: np.ndarray  # (2n,) estimation error x - xhat: position part, then velocity part
+    eps_dz: np.ndarray  # (2n,) dead-zone threshold filter
+    eps_det: np.ndarray  # (2n,) detection threshold filter
+    isolated: np.ndarray  # (m,) 1.0 on axes marked faulty
+    v_prev: np.ndarray  # (n,) velocity at the period's start
+    f_prev: np.ndarray  # (m,) force reading at the period's start
+    Minv_prev: np.ndarray  # (n, n) model terms at the period's start
+    J_prev: np.ndarray  # (m, n)
+    bias_prev: np.ndarray  # (n,)
+    fric_prev: np.ndarray  # (n,)
+    acc_prev: np.ndarray  # (n,) the model acceleration over the previous period
+    coef: np.ndarray  # (5, 2n) PHI, PSI, INT_D, RAMP_L, RAMP_K at the period DT_COEF
+    scal: np.ndarray  # (8,) HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN
+    out: np.ndarray  # (4,) RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING of the last step
+    u: np.ndarray  # (n,) scratch from here on
+    acc: np.ndarray  # (n,)
+    d: np.ndarray  # (2n,) s_k - c_k
+    int_e: np.ndarray  # (n,)
+    eta: np.ndarray  # (2n,)
+    JM: np.ndarray  # (m, n)
+    GJM: np.ndarray  # (m, n)
+    A: np.ndarray  # (m, m)
+    rhs: np.ndarray  # (m,)
+    dw: np.ndarray  # (m,)
+    w_new: np.ndarray  # (m,)
+    solve_work: np.ndarray  # (m, m + 1)
+
+
+def observer_params(cfg: ObserverConfig, n: int, m: int) -> ObserverParams:
+    """The kernel's view of an observer config (fresh writable arrays: one array type)."""
+    unc = cfg.uncertainty
+    delta = float(unc.mass_error)
+    return ObserverParams(
+        lam=np.array(cfg.Lambda, dtype=float),
+        gamma=np.array(cfg.Gamma, dtype=float),
+        tau_bar=np.array(unc.torque_bound, dtype=float) / (1.0 - delta),
+        f_bar=np.array(unc.force_bound, dtype=float),
+        model_gain=delta / (1.0 - delta),  # |1/s - 1| for s in [1 - delta, 1 + delta]
+        dz_code=int(cfg.dead_zone.code),
+        dz_p=np.array(cfg.dead_zone.params(), dtype=float),
+        det_code=int(cfg.detection.code),
+        det_p=np.array(cfg.detection.params(), dtype=float),
+        proj_code=int(cfg.projection.code),
+        proj_p=np.array(cfg.projection.params(), dtype=float),
+        gated=cfg.gate == "detection",
+        isolation=float(cfg.isolation),
+        detection_start=float(cfg.detection_start),
+        first_order_force=cfg.force_hold == "first_order",
+        persistence=int(cfg.alarm.persistence),
+        uses_bound=bool(cfg.dead_zone.uses_bound or cfg.detection.uses_bound),
+    )
+
+
+def new_observer_state(n: int, m: int) -> ObserverState:
+    z = np.zeros
+    state = ObserverState(
+        w=z(m),
+        e=z(2 * n),
+        eps_dz=z(2 * n),
+        eps_det=z(2 * n),
+        isolated=z(m),
+        v_prev=z(n),
+        f_prev=z(m),
+        Minv_prev=z((n, n)),
+        J_prev=z((m, n)),
+        bias_prev=z(n),
+        fric_prev=z(n),
+        acc_prev=z(n),
+        coef=z((5, 2 * n)),
+        scal=z(8),
+        out=z(4),
+        u=z(n),
+        acc=z(n),
+        d=z(2 * n),
+        int_e=z(n),
+        eta=z(2 * n),
+        JM=z((m, n)),
+        GJM=z((m, n)),
+        A=z((m, m)),
+        rhs=z(m),
+        dw=z(m),
+        w_new=z(m),
+        solve_work=z((m, m + 1)),
+    )
+    reset_observer_state(state)
+    return state
+
+
+def reset_observer_state(s: ObserverState) -> None:
+    """Forget everything: the next update restarts with xhat = x and w = 0."""
+    for a in (s.w, s.e, s.eps_dz, s.eps_det, s.isolated, s.acc_prev, s.scal, s.out):
+        a[...] = 0.0
+    s.scal[DET_TIME] = np.nan
+    s.scal[DT_COEF] = np.nan
+
+
+@kernel
+def _coefficients(P: ObserverParams, S: ObserverState, dt: float) -> None:
+    """The discrete coefficients at period dt, recomputed only when dt changes."""
+    if S.scal[DT_COEF] == dt:
+        return
+    lam, coef = P.lam, S.coef
+    n2 = lam.shape[0]
+    lam_min = lam[0]
+    for i in range(n2):
+        li = lam[i]
+        lam_min = min(lam_min, li)
+        ph = math.exp(-li * dt)
+        ps = (1.0 - ph) / li
+        coef[PHI, i] = ph
+        coef[PSI, i] = ps
+        # integral over the period of e(t) = Phi(t) e0 + Psi(t) d: Psi e0 + Lambda^-1 (dt - Psi) d
+        coef[INT_D, i] = (dt - ps) / li
+        # a linear ramp of w over the period, dw t / dt, moves e_v by -L (M^-1 J^T dw) at the
+        # period's end and its integral by -K (M^-1 J^T dw); exact, per component
+        coef[RAMP_L, i] = (dt - ps) / (li * dt)
+        coef[RAMP_K, i] = (0.5 * dt * dt - (dt - ps) / li) / (li * dt)
+    S.scal[PHI_MIN] = math.exp(-lam_min * dt)
+    S.scal[PSI_MIN] = (1.0 - S.scal[PHI_MIN]) / lam_min
+    S.scal[DT_COEF] = dt
+
+
+@kernel
+def _norm(e: np.ndarray) -> float:
+    s = 0.0
+    for i in range(e.shape[0]):
+        s += e[i] * e[i]
+    return math.sqrt(s)
+
+
+@kernel
+def _eta_bound(P: ObserverParams, S: ObserverState) -> None:
+    """Componentwise bound (2n,) on the rate of the residual's drive over the period, in
+    state units: eta_v = |M^-1| tau_bar + |M^-1 J^T| f_bar + delta' |M^-1 u| + sampling."""
+    n = S.u.shape[0]
+    m = S.w.shape[0]
+    Minv, J, eta = S.Minv_prev, S.J_prev, S.eta
+    for i in range(n):
+        eta[i] = 0.0  # q' = v is exact: no position bound
+        s_tau = 0.0
+        s_u = 0.0
+        for j in range(n):
+            s_tau += abs(Minv[i, j]) * P.tau_bar[j]
+            s_u += Minv[i, j] * S.u[j]
+        x = s_tau + P.model_gain * abs(s_u)
+        for k in range(m):
+            mjt = 0.0  # (M^-1 J^T)[i, k]
+            for j in range(n):
+                mjt += Minv[i, j] * J[k, j]
+            x += abs(mjt) * P.f_bar[k]
+        # sampling: the true acceleration moves within the period while the model's is held;
+        # half its change over the last period bounds that to first order
+        if S.scal[HAS_ACC] != 0.0:
+            x += 0.5 * abs(S.acc[i] - S.acc_prev[i])
+        eta[n + i] = x
+
+
+@kernel
+def _adapt(P: ObserverParams, S: ObserverState) -> None:
+    """Eq. (17) over one period: w' = Gamma J M^-1 D_v(e), integrated exactly, with w's own
+    ramp during the period fed back through e (the coupling of Eq. 19) and solved for,
+    linearly implicitly, so the step stays accurate at large Gamma; then projected."""
+    n = S.u.shape[0]
+    m = S.w.shape[0]
+    Minv, J, G, coef = S.Minv_prev, S.J_prev, P.gamma, S.coef
+    JM, GJM, A = S.JM, S.GJM, S.A
+    for k in range(m):
+        for j in range(n):
+            s = 0.0
+            for i in range(n):
+                s += J[k, i] * Minv[i, j]
+            JM[k, j] = s
+    for k in range(m):
+        for j in range(n):
+            s = 0.0
+            for c in range(m):
+                s += G[k, c] * JM[c, j]
+            GJM[k, j] = s
+    # A = I + GJM diag(ramp_K) JM^T (M^-1 J^T = JM^T, M^-1 being symmetric)
+    for a in range(m):
+        for b in range(m):
+            s = 1.0 if a == b else 0.0
+            for j in range(n):
+                s += GJM[a, j] * coef[RAMP_K, n + j] * JM[b, j]
+            A[a, b] = s
+        r = 0.0
+        for j in range(n):
+            r += GJM[a, j] * S.int_e[j]
+        S.rhs[a] = r
+    if not solve(A, S.rhs, S.dw, S.solve_work):
+        return  # singular coupling: skip this period's adaptation rather than divide by 0
+    for k in range(m):
+        S.w_new[k] = S.w[k] + S.dw[k]
+    project(P.proj_code, P.proj_p, S.w_new)
+    for j in range(n):
+        s = 0.0
+        for k in range(m):
+            s += JM[k, j] * (S.w_new[k] - S.w[k])
+        S.e[n + j] -= coef[RAMP_L, n + j] * s
+    for k in range(m):
+        S.w[k] = S.w_new[k]
+
+
+@kernel
+def observer_step(
+    P: ObserverParams,
+    S: ObserverState,
+    T: Terms,
+    t: float,
+    dt: float,
+    dq: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    f: np.ndarray,
+    have_input: bool,
+) -> None:
+    """One update at time t [s], the end of a period of dt [s].
+
+    T: the model terms at the state measured now (kept for the next period); dq (n,): the
+    tangent vector from the last sample's configuration to this one's; v (n,): measured
+    velocity now; tau (n,): the torque applied over the period; f (m,): the force reading
+    now. have_input: False on the first sample and after a re-synchronisation (nothing is
+    integrated, only the state is taken). Results in S.out, S.w, S.scal, S.isolated.
+    """
+    n = v.shape[0]
+    m = f.shape[0]
+    e = S.e
+    adapting = False
+    if S.scal[HAS_PREV] != 0.0 and have_input:
+        _coefficients(P, S, dt)
+        coef = S.coef
+        # model prediction of the state rate over the period, Eq. (13) with w held:
+        # u = tau - J^T (f_hat - w), acc = M^-1 (u - C v - g - F v)
+        for i in range(n):
+            s = tau[i]
+            for k in range(m):
+                fh = 0.5 * (S.f_prev[k] + f[k]) if P.first_order_force else S.f_prev[k]
+                s -= S.J_prev[k, i] * (fh - S.w[k])
+            S.u[i] = s
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                s += S.Minv_prev[i, j] * (S.u[j] - S.bias_prev[j])
+            S.acc[i] = s
+        for i in range(n):
+            S.d[n + i] = (v[i] - S.v_prev[i]) / dt - S.acc[i]
+            S.d[i] = dq[i] / dt - 0.5 * (S.v_prev[i] + v[i])
+            S.u[i] -= S.fric_prev[i]  # what a mass error scales: tau - F v - J^T (f_hat - w)
+        for i in range(n):
+            S.int_e[i] = coef[PSI, n + i] * e[n + i] + coef[INT_D, n + i] * S.d[n + i]
+        for i in range(2 * n):
+            e[i] = coef[PHI, i] * e[i] + coef[PSI, i] * S.d[i]
+        # thresholds (16): exact discrete filters of the bounds, held over the period
+        if P.uses_bound:
+            _eta_bound(P, S)
+        phi, psi = coef[PHI], coef[PSI]
+        threshold_advance(
+            P.dz_code, P.dz_p, S.eps_dz, S.eta, phi, psi, S.v_prev, S.scal[PHI_MIN], S.scal[PSI_MIN]
+        )
+        threshold_advance(
+            P.det_code,
+            P.det_p,
+            S.eps_det,
+            S.eta,
+            phi,
+            psi,
+            S.v_prev,
+            S.scal[PHI_MIN],
+            S.scal[PSI_MIN],
+        )
+        for i in range(n):
+            S.acc_prev[i] = S.acc[i]
+        S.scal[HAS_ACC] = 1.0
+        r = _norm(e)
+        thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, e, r)
+        thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, e, r)
+        if S.scal[ALARM] == 0.0 and t >= P.detection_start:
+            S.scal[OVER] = S.scal[OVER] + 1.0 if r > thr_det else 0.0
+            if S.scal[OVER] >= P.persistence:
+                S.scal[ALARM] = 1.0
+                S.scal[DET_TIME] = t
+        # dead zone (18) and the optional gate on detection (Section 4.3)
+        if r > thr_dz and (not P.gated or S.scal[ALARM] != 0.0):
+            _adapt(P, S)
+            adapting = True
+        if S.scal[ALARM] != 0.0:
+            for k in range(m):
+                if abs(S.w[k]) > P.isolation:
+                    S.isolated[k] = 1.0
+    else:
+        r = _norm(e)
+        thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, e, r)
+        thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, e, r)
+    # the model terms at this sample hold over the next period
+    for i in range(n):
+        S.v_prev[i] = v[i]
+        S.bias_prev[i] = T.bias[i]
+        S.fric_prev[i] = T.friction[i]
+        for j in range(n):
+            S.Minv_prev[i, j] = T.Minv[i, j]
+    for k in range(m):
+        S.f_prev[k] = f[k]
+        for j in range(n):
+            S.J_prev[k, j] = T.J[k, j]
+    S.scal[HAS_PREV] = 1.0
+    S.out[RESIDUAL] = r
+    S.out[THRESHOLD] = thr_det
+    S.out[DEAD_ZONE] = thr_dz
+    S.out[ADAPTING] = 1.0 if adapting else 0.0

@@ -1,0 +1,88 @@
+"""The compiled engine against the reference engine (Pinocchio in Python), its oracle.
+
+Both run the same control step; they differ in who computes the model terms and
+integrates the plant. On every shipped config, and on variants that reach the other
+paths (a state-dependent hand, sensor and velocity noise, a noise fault, a rotation task),
+they give identical alarms, detection times and isolation, and series within 1e-10.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pytest
+
+import fdi
+from fdi.series import SERIES
+
+from .conftest import CONFIGS
+
+SHORT = ["simulation.horizon=0.6", "fault.onset=0.3"]
+VARIANTS = {
+    "hand+noise": [
+        "interaction={kind: hand, stiffness: 400.0, damping: 30.0, offset: [0.02, -0.01]}",
+        "plant.force_noise_std=0.3",
+        "plant.velocity_noise_std=1.0e-3",
+        "observer.uncertainty.force_bound=1.5",
+    ],
+    "noise fault": ["fault={kind: noise, onset: 0.3, std: 3.0}"],
+    "sine trajectory": ["trajectory={kind: sine, amplitude: [0.01, 0.02], frequency: 2.0}"],
+}
+CASES = [(p.stem, []) for p in sorted(CONFIGS.glob("*.yaml"))]
+CASES += [("reyes_kelly", v) for v in VARIANTS.values()]
+CASES += [
+    (
+        "ur5",
+        [
+            "robot.task=xyzrpy",
+            "fault.value=[10.0, 8.0, -6.0, 1.0, -0.5, 0.5]",
+            "interaction={kind: tanh, amplitude: [20.0, 15.0, -10.0, 1.0, 1.0, 1.0], rate: 0.2}",
+        ],
+    )
+]
+
+
+def _same(a: fdi.RunResult, b: fdi.RunResult) -> None:
+    for key in ("detected", "detection_time", "isolated_axes", "false_alarms"):
+        assert getattr(a.summary, key) == getattr(b.summary, key), key
+    for s in SERIES:
+        x, y = a.series[s.name], b.series[s.name]
+        if s.boolean:
+            np.testing.assert_array_equal(x, y, err_msg=s.name)
+        else:
+            scale = max(1.0, float(np.abs(y).max()))
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * scale, err_msg=s.name)
+
+
+@pytest.mark.parametrize(("name", "extra"), CASES, ids=lambda x: x if isinstance(x, str) else "")
+def test_compiled_engine_matches_the_reference_engine(name, extra):
+    cfg = fdi.load_config(CONFIGS / f"{name}.yaml", [*SHORT, *extra])
+    robot = cfg.robot.build()
+    for scenario in ("healthy", "accommodated"):
+        fast = fdi.simulate(cfg, scenario, robot=robot, engine="compiled")
+        slow = fdi.simulate(cfg, scenario, robot=robot, engine="reference")
+        assert fast.summary.engine == "compiled" and slow.summary.engine == "reference"
+        _same(fast, slow)
+    assert fast.summary.detected  # the comparison covers the alarm and accommodation
+
+
+def test_an_arm_the_kernels_do_not_handle_runs_on_the_reference_engine(tmp_path, caplog):
+    # a planar base joint (x, y, theta in one joint) in front of a revolute joint
+    urdf = (CONFIGS.parent / "robots" / "reyes_kelly.urdf").read_text()
+    urdf = urdf.replace('type="revolute"', 'type="planar"', 1)
+    (tmp_path / "planar.urdf").write_text(urdf)
+    text = (CONFIGS / "reyes_kelly_ideal.yaml").read_text()
+    text = text.replace("../robots/reyes_kelly.urdf", str(tmp_path / "planar.urdf"))
+    (tmp_path / "planar.yaml").write_text(text)
+    cfg = fdi.load_config(
+        tmp_path / "planar.yaml",
+        ["simulation.horizon=0.05", "initial.q=[0.0, 0.0, -0.5, 1.5]", "observer.lambda=300.0"],
+    )
+    assert cfg.robot.build().compiled is None
+    with caplog.at_level(logging.WARNING, logger="fdi"):
+        r = fdi.simulate(cfg, "healthy")
+    assert r.summary.engine == "reference" and r.completed
+    lines = [rec.getMessage() for rec in caplog.records]
+    assert len(lines) == 1 and "running the reference engine" in lines[0]
+    assert "joint1 (JointModelPlanar)" in lines[0]
