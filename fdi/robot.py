@@ -91,8 +91,8 @@ class Robot:
         if viscous_friction is None:
             damping = np.array(model.damping, dtype=float)
         else:
-            given = np.atleast_1d(np.asarray(viscous_friction, dtype=float))
-            if given.shape not in ((1,), (model.nv,)):
+            given = np.asarray(viscous_friction, dtype=float)
+            if given.shape not in ((), (model.nv,)):
                 raise ModelError(
                     f"viscous_friction: got {given.tolist()}, expected a number or "
                     f"nv={model.nv} numbers [N m s/rad]"

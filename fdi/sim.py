@@ -70,6 +70,7 @@ class RunResult:
     summary: Summary
     completed: bool = True
     passive: list[ObserverOutcome] = dataclasses.field(default_factory=list)
+    error: str | None = None  # why the run stopped early (batches report, not raise)
 
 
 @dataclasses.dataclass
@@ -264,13 +265,22 @@ def execute(setup: RunSetup) -> bool:
         return False
     finally:
         setup.wall += time.perf_counter() - start
-    if R.status[1] != OK:
-        what = "became non-finite" if R.status[1] == NON_FINITE else "gave a singular mass matrix"
-        raise SimulationError(
-            f"{setup.scenario}: the state {what} at t = {R.status[2]:.4f} s "
-            f"(|tau| max {R.status[3]:.3g} N m); lower the gains or dt"
-        )
+    message = failure(setup)
+    if message is not None:
+        raise SimulationError(message)
     return True
+
+
+def failure(setup: RunSetup) -> str | None:
+    """Why the run stopped early, or None if it did not fail."""
+    R = setup.run
+    if R.status[1] == OK:
+        return None
+    what = "became non-finite" if R.status[1] == NON_FINITE else "gave a singular mass matrix"
+    return (
+        f"{setup.scenario}: the state {what} at t = {R.status[2]:.4f} s "
+        f"(|tau| max {R.status[3]:.3g} N m); lower the gains or dt"
+    )
 
 
 def result(setup: RunSetup, completed: bool) -> RunResult:
@@ -300,7 +310,7 @@ def result(setup: RunSetup, completed: bool) -> RunResult:
         det = float(o.scal[DET_TIME])
         isolated = [names[i] for i in range(robot.m) if o.isolated[i] > 0]
         passive.append(ObserverOutcome(None if np.isnan(det) else det, isolated, o.w.copy()))
-    return RunResult(setup.scenario, rec, summary, summary.completed, passive)
+    return RunResult(setup.scenario, rec, summary, summary.completed, passive, failure(setup))
 
 
 def axis_names(robot: Robot) -> list[str]:

@@ -56,8 +56,18 @@ def test_load_robot_from_config_equals_direct_load():
         gravity=[0.0, -9.81, 0.0],
     )
     q, v = np.array([0.3, -0.7]), np.array([0.2, 0.1])
-    np.testing.assert_array_equal(a.terms(q, v).M, b.terms(q, v).M)
-    np.testing.assert_array_equal(a.gravity(q), b.gravity(q))
+    Ta, Tb = a.terms(q, v), b.terms(q, v)
+    for name in Ta._fields:  # gravity, task, friction and frame all reach every term
+        np.testing.assert_array_equal(getattr(Ta, name), getattr(Tb, name), err_msg=name)
+    # and the comparison can fail: a different gravity or task changes the terms
+    c = fdi.load_robot(
+        Path(__file__).parents[1] / "robots" / "reyes_kelly.urdf", ee_frame="ee", task="xy"
+    )
+    assert not np.array_equal(c.terms(q, v).g, Ta.g)
+    with pytest.raises(fdi.ModelError, match="load_robot: task given with the config"):
+        fdi.load_robot(BASE, task="x")
+    with pytest.raises(fdi.ModelError, match="load_robot: viscous_friction given with"):
+        fdi.load_robot(BASE, viscous_friction=0.1)
 
 
 def test_matrix_forms_are_equivalent(tmp_path):
@@ -141,6 +151,49 @@ def test_config_is_frozen():
             "accommodation.correct_feedforward: got 'maybe', expected true or false",
         ),
         ("robot.task=xyz", "robot: task: 'xyz' has m=3 axes but the arm has only nv=2 joints"),
+        ("plant.substeps=many", "plant.substeps: got 'many', expected an integer >= 1"),
+        (
+            "observer.force_hold=second",
+            "observer.force_hold: got 'second', expected one of zero_order, first_order",
+        ),
+        (
+            "observer.alarm.persistence=0",
+            "observer.alarm.persistence: got 0, expected an integer >= 1",
+        ),
+        (
+            "observer.gamma={time_constant: 0.0001}",
+            "observer.gamma.time_constant: got 0.0001, expected at least 1 / min(lambda_v) = ",
+        ),
+        (
+            "observer.lambda={minimum: -1.0}",
+            "observer.lambda.minimum: got -1.0, expected a number > 0",
+        ),
+        (
+            "robot.viscous_friction=[1.0]",
+            "robot: viscous_friction: got [1.0], expected a number or nv=2 numbers",
+        ),
+        (
+            "plant.velocity_noise_std=[-1.0, 0.0]",
+            "plant.velocity_noise_std[0]: got -1.0, expected a number >= 0",
+        ),
+        (
+            "trajectory={kind: circle, radius: 0.1}",
+            "trajectory.frequency: missing, a value is required",
+        ),
+        (
+            "interaction={kind: hand, stiffness: 1.0, damping: 1.0}",
+            "interaction.offset: missing, a value is required",
+        ),
+        (
+            "observer.dead_zone={kind: bound, test: both}",
+            "observer.dead_zone.test: got 'both', expected one of norm, componentwise",
+        ),
+        (
+            "observer.projection={kind: ball, radius: 0.0}",
+            "observer.projection.radius: got 0.0, expected a number > 0",
+        ),
+        ("output.plots=1", "output.plots: got 1, expected true or false"),
+        ("fault.kind=drfit", "fault.kind: got 'drfit', expected one of bias, drift, gain, stuck"),
     ],
 )
 def test_bad_values_name_key_value_and_expectation(tmp_path, assignment, message):

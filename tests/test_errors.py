@@ -7,6 +7,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pinocchio as pin
 import pytest
 
@@ -111,10 +112,18 @@ def test_bad_gravity_and_mass_scale():
         robot.with_mass_scale(-1.0)
 
 
-def test_errors_are_one_family():
-    assert issubclass(fdi.ModelError, fdi.FdiError)
-    assert issubclass(fdi.ConfigError, fdi.FdiError)
-    assert issubclass(fdi.SimulationError, fdi.FdiError)
+def test_every_bad_input_is_caught_as_an_fdi_error(tmp_path):
+    # what a caller catches: model, config, design and streaming errors, from real inputs
+    bad_yaml = tmp_path / "bad.yaml"
+    bad_yaml.write_text("robot: [1, 2\n")
+    cases = [
+        lambda: fdi.load_robot("pandaa"),
+        lambda: fdi.load_config(bad_yaml),
+        lambda: fdi.design_gamma(fdi.load_robot(URDF, task="xy"), np.zeros(2), np.ones(2), -1.0),
+    ]
+    for case in cases:
+        with pytest.raises(fdi.FdiError):
+            case()
 
 
 def test_robot_data_is_found_in_both_packaging_states(tmp_path, monkeypatch):
@@ -151,3 +160,49 @@ def test_frame_name_shared_by_a_joint_and_a_body_picks_the_body():
     robot = fdi.load_robot("z1", ee_frame="gripperStator")
     frame = robot.model.frames[robot.frame_id]
     assert frame.name == "gripperStator" and frame.type == pin.FrameType.BODY
+
+
+def _one_link(tmp_path, inertial: str) -> object:
+    path = tmp_path / "arm.urdf"
+    path.write_text(
+        '<robot name="a"><link name="base"/>'
+        f'<link name="tip">{inertial}</link>'
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="tip"/>'
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        "</robot>"
+    )
+    return path
+
+
+@pytest.mark.parametrize(
+    ("inertial", "message"),
+    [
+        (
+            '<inertial><mass value="-1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" '
+            'iyz="0"/></inertial>',
+            "link 'tip' (joint 'j1'): mass -1.0, expected a finite mass >= 0",
+        ),
+        (
+            '<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="-1" ixy="0" ixz="0" '
+            'iyz="0"/></inertial>',
+            "link 'tip' (joint 'j1'): rotational inertia with eigenvalues [-1.0, 1.0, 1.0], "
+            "expected positive semi-definite",
+        ),
+        (
+            '<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="5" ixy="0" ixz="0" '
+            'iyz="0"/></inertial>',
+            "link 'tip' (joint 'j1'): principal inertias [1.0, 1.0, 5.0] break a + b >= c",
+        ),
+        (
+            '<inertial><mass value="0"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" '
+            'iyz="0"/></inertial>',
+            "joint 'j1': the links it moves ('tip' and beyond) have no mass or inertia about its "
+            "axis, so M is singular",
+        ),
+    ],
+)
+def test_an_arm_no_physical_body_could_be_is_refused_with_the_link_named(
+    tmp_path, inertial, message
+):
+    with pytest.raises(fdi.ModelError, match=re.escape(message)):
+        fdi.load_robot(_one_link(tmp_path, inertial), ee_frame="tip", task="x")

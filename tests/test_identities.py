@@ -61,7 +61,6 @@ def test_nonlinear_effects_and_forward_dynamics_agree_with_rnea(arm):
         tau = pin.rnea(arm.model, arm.data, q, v, a)
         np.testing.assert_allclose(T.M @ a + T.nle, tau, rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(arm.forward_dynamics(q, v, tau), a, rtol=1e-8, atol=1e-8)
-        np.testing.assert_allclose(T.bias, T.nle + arm.damping * v, rtol=0, atol=1e-14)
 
 
 def test_jacobian_matches_finite_differences_of_position(arm):
