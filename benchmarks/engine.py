@@ -52,6 +52,8 @@ def floor(cfg: fdi.Config, repeat: int) -> tuple[float, np.ndarray]:
         np.array(o.Lambda),
         np.diag(o.Gamma).copy(),
         np.array(o.uncertainty.torque_bound),
+        float(o.uncertainty.force_rate[0]),
+        float(o.detection.margin),
         flt.Ad,
         flt.Bz,
         flt.A_acc,

@@ -4,7 +4,9 @@
 
 Each row runs configs/reyes_kelly.yaml (Coulomb friction) with one fault profile, without and
 with accommodation, and reports detection, the final estimate against the final true fault,
-and the impedance error after the onset.
+and the impedance error after the onset; then the same with each option of the alarm
+policy: a persistence of 5 samples, and accommodation only with a settled estimate (a
+50 ms window, 0.2 N).
 """
 
 from __future__ import annotations
@@ -26,25 +28,33 @@ PROFILES = {
 }
 
 
+POLICIES = {
+    "": [],
+    "persistence 5": ["observer.alarm.persistence=5"],
+    "settled": ["accommodation.settle={window: 0.05, tolerance: 0.2}"],
+}
+
+
 def main() -> None:
     print(
-        "| fault | detected | delay [ms] | true fault at end [N] | w at end [N] "
+        "| fault | policy | detected | delay [ms] | true fault at end [N] | w at end [N] "
         "| xi rms, fault [mm] | xi rms, accommodated [mm] |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for name, fault in PROFILES.items():
-        cfg = fdi.load_config(CONFIG, [f"fault={fault}"])
-        f = fdi.simulate(cfg, "fault").summary
-        a = fdi.simulate(cfg, "accommodated").summary
-        delay = "-" if a.detection_delay is None else f"{1e3 * a.detection_delay:.0f}"
-        print(
-            f"| {name} | {'yes' if a.detected else 'no'} | {delay} "
-            f"| {np.round(a.fault_true_final, 2).tolist()} "
-            f"| {np.round(a.fault_estimate_final, 2).tolist()} "
-            f"| {1e3 * f.impedance_error_rms_after_fault:.2f} "
-            f"| {1e3 * a.impedance_error_rms_after_fault:.2f} |",
-            flush=True,
-        )
+        for policy, extra in POLICIES.items():
+            cfg = fdi.load_config(CONFIG, [f"fault={fault}", *extra])
+            f = fdi.simulate(cfg, "fault", record=False).summary
+            a = fdi.simulate(cfg, "accommodated", record=False).summary
+            delay = "-" if a.detection_delay is None else f"{1e3 * a.detection_delay:.0f}"
+            print(
+                f"| {name} | {policy or 'as shipped'} | {'yes' if a.detected else 'no'} | {delay} "
+                f"| {np.round(a.fault_true_final, 2).tolist()} "
+                f"| {np.round(a.fault_estimate_final, 2).tolist()} "
+                f"| {1e3 * f.impedance_error_rms_after_fault:.2f} "
+                f"| {1e3 * a.impedance_error_rms_after_fault:.2f} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -1,7 +1,10 @@
 """The physical floor of the paper's loop: the same closed loop as fdi runs on the
 Reyes & Kelly arm (its closed-form model of Section 5.1, the PI observer with the bound
 dead zone and detection, the impedance controller, RK4 with Coulomb friction, the tanh
-force and the bias), written out for n = m = 2 and compiled with numba.
+force and the bias), written out for n = m = 2 and compiled with numba. Its observer is
+fdi's: the first-order force hold, the sampled-data bound with the person's force rate,
+detection over the bound by a margin, and the adaptation step that stops short of the
+dead zone (docs/paper.md), so its final estimate matches the engine's.
 
 It is a measuring device for ``benchmarks/engine.py``, not part of fdi: what a
 hand-written 2-DOF loop costs per step on this machine, to set the generic engine against.
@@ -53,13 +56,15 @@ def _acc(q, v, tau, f, fc, vc, m, a):
 
 
 @njit(cache=True, fastmath=False)
-def run_floor(steps, dt, q0, lam, gamma, tau_bar, Ad, Bz, Aacc, Mdinv, Kp, Kv, fc, onset, bias):
+def run_floor(
+    steps, dt, q0, lam, gamma, tau_bar, f_rate, margin, Ad, Bz, Aacc, Mdinv, Kp, Kv, fc, onset, bias
+):
     """One run of the closed loop; returns the final w (2,) and the alarm time."""
     q, v = q0.copy(), np.zeros(2)
     m = np.zeros(16)
     mp = np.zeros(16)
     e = np.zeros(4)
-    eps = np.zeros(2)
+    eps = np.zeros(4)
     w = np.zeros(2)
     z = np.zeros(4)
     qp, vp = q.copy(), v.copy()
@@ -86,8 +91,9 @@ def run_floor(steps, dt, q0, lam, gamma, tau_bar, Ad, Bz, Aacc, Mdinv, Kp, Kv, f
         fm0 = ft + (bias[0] if t >= onset else 0.0)
         fm1 = ft + (bias[1] if t >= onset else 0.0)
         if k > 0:  # the observer over the period that ended (terms of its start: mp)
-            u0 = taup[0] - (mp[10] * (fp[0] - w[0]) + mp[12] * (fp[1] - w[1]))
-            u1 = taup[1] - (mp[11] * (fp[0] - w[0]) + mp[13] * (fp[1] - w[1]))
+            fh0, fh1 = 0.5 * (fp[0] + fm0), 0.5 * (fp[1] + fm1)  # first-order hold
+            u0 = taup[0] - (mp[10] * (fh0 - w[0]) + mp[12] * (fh1 - w[1]))
+            u1 = taup[1] - (mp[11] * (fh0 - w[0]) + mp[13] * (fh1 - w[1]))
             ac0 = mp[3] * (u0 - mp[6]) + mp[4] * (u1 - mp[7])
             ac1 = mp[4] * (u0 - mp[6]) + mp[5] * (u1 - mp[7])
             dv0, dv1 = (v[0] - vp[0]) / dt - ac0, (v[1] - vp[1]) / dt - ac1
@@ -96,16 +102,30 @@ def run_floor(steps, dt, q0, lam, gamma, tau_bar, Ad, Bz, Aacc, Mdinv, Kp, Kv, f
             ie0, ie1 = psi[2] * e[2] + intd[2] * dv0, psi[3] * e[3] + intd[3] * dv1
             e[0], e[1] = phi[0] * e[0] + psi[0] * dq0, phi[1] * e[1] + psi[1] * dq1
             e[2], e[3] = phi[2] * e[2] + psi[2] * dv0, phi[3] * e[3] + psi[3] * dv1
-            et0 = abs(mp[3]) * tau_bar[0] + abs(mp[4]) * tau_bar[1]
-            et1 = abs(mp[4]) * tau_bar[0] + abs(mp[5]) * tau_bar[1]
-            if k > 1:
-                et0 += 0.5 * abs(ac0 - acc_prev[0])
-                et1 += 0.5 * abs(ac1 - acc_prev[1])
+            # the sampled-data bound: friction through |M^-1|, the force's rate through
+            # |M^-1 J^T|, the model acceleration's change, and the chord on the position part
+            un0 = abs(mp[3]) * tau_bar[0] + abs(mp[4]) * tau_bar[1]
+            un1 = abs(mp[4]) * tau_bar[0] + abs(mp[5]) * tau_bar[1]
+            ra0 = (
+                (abs(mp[3] * mp[10] + mp[4] * mp[11]) + abs(mp[3] * mp[12] + mp[4] * mp[13]))
+                * f_rate
+                * dt
+            )
+            ra1 = (
+                (abs(mp[4] * mp[10] + mp[5] * mp[11]) + abs(mp[4] * mp[12] + mp[5] * mp[13]))
+                * f_rate
+                * dt
+            )
+            da0 = abs(ac0 - acc_prev[0]) if k > 1 else 0.0
+            da1 = abs(ac1 - acc_prev[1]) if k > 1 else 0.0
             acc_prev[0], acc_prev[1] = ac0, ac1
-            eps[0], eps[1] = phi[2] * eps[0] + psi[2] * et0, phi[3] * eps[1] + psi[3] * et1
+            eps[0] = phi[0] * eps[0] + psi[0] * dt * (2.0 * un0 + ra0 + da0) / 8.0
+            eps[1] = phi[1] * eps[1] + psi[1] * dt * (2.0 * un1 + ra1 + da1) / 8.0
+            eps[2] = phi[2] * eps[2] + psi[2] * (un0 + 0.25 * ra0 + 0.5 * da0)
+            eps[3] = phi[3] * eps[3] + psi[3] * (un1 + 0.25 * ra1 + 0.5 * da1)
             r = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)
-            bound = math.sqrt(eps[0] ** 2 + eps[1] ** 2)
-            if alarm < 0 and r > bound + 1e-3:
+            bound = math.sqrt(eps[0] ** 2 + eps[1] ** 2 + eps[2] ** 2 + eps[3] ** 2)
+            if alarm < 0 and r > (1.0 + margin) * bound:
                 alarm = t
             if alarm >= 0 and r > bound:
                 # JM = J M^-1 (J = [[m10, m11], [m12, m13]], M^-1 = [[m3, m4], [m4, m5]])
@@ -122,8 +142,22 @@ def run_floor(steps, dt, q0, lam, gamma, tau_bar, Ad, Bz, Aacc, Mdinv, Kp, Kv, f
                 r0, r1 = g00 * ie0 + g01 * ie1, g10 * ie0 + g11 * ie1
                 det = b00 * b11 - b01 * b10
                 dw0, dw1 = (b11 * r0 - b01 * r1) / det, (b00 * r1 - b10 * r0) / det
-                nw0 = min(max(w[0] + dw0, -50.0), 50.0)
-                nw1 = min(max(w[1] + dw1, -50.0), 50.0)
+                # a step that would end inside the dead zone goes half way to its boundary
+                s0 = rl[2] * (jm00 * dw0 + jm10 * dw1)
+                s1 = rl[3] * (jm01 * dw0 + jm11 * dw1)
+                alpha = 1.0
+                if math.sqrt(e[0] ** 2 + e[1] ** 2 + (e[2] - s0) ** 2 + (e[3] - s1) ** 2) <= bound:
+                    lo, hi = 0.0, 1.0
+                    for _ in range(50):
+                        mid = 0.5 * (lo + hi)
+                        rm = e[0] ** 2 + e[1] ** 2 + (e[2] - mid * s0) ** 2 + (e[3] - mid * s1) ** 2
+                        if math.sqrt(rm) > bound:
+                            lo = mid
+                        else:
+                            hi = mid
+                    alpha = 0.5 * hi
+                nw0 = min(max(w[0] + alpha * dw0, -50.0), 50.0)
+                nw1 = min(max(w[1] + alpha * dw1, -50.0), 50.0)
                 e[2] -= rl[2] * (jm00 * (nw0 - w[0]) + jm10 * (nw1 - w[1]))
                 e[3] -= rl[3] * (jm01 * (nw0 - w[0]) + jm11 * (nw1 - w[1]))
                 w[0], w[1] = nw0, nw1

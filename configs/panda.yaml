@@ -14,7 +14,7 @@ plant:
     negative: [0.87, 0.87, 0.87, 0.87, 0.12, 0.12, 0.12]
     velocity: 0.01
   mass_scale: 1.05               # every link 5 % heavier than the nominal model
-  substeps: 1
+  substeps: auto                 # 1 at the shipped posture; 2 where joints 3 and 7 are stiffer
 
 controller:
   impedance: {inertia: 2.0, damping: 60.0, stiffness: 500.0}
@@ -27,10 +27,11 @@ observer:
   lambda: {minimum: 300.0}       # fdi.gains.design_lambda: light joints get more (docs/arms.md)
   gamma: {time_constant: 0.01}   # fdi.gains.design_gamma at the initial posture
   dead_zone: {kind: constant, value: 0.0}   # gated: adapt freely once the robust alarm latched (docs/arms.md)
-  detection: {kind: bound, floor: 1.0e-3, test: componentwise}
+  detection: {kind: bound, margin: 0.1, test: componentwise}   # 10 % over the bound, per component
   uncertainty:
     torque_bound: [0.87, 0.87, 0.87, 0.87, 0.12, 0.12, 0.12]   # the declared Coulomb model
     mass_error: 0.05
+    force_rate: 2000.0           # a person's force changes at most this fast [N/s]
   gate: detection
   projection: {kind: box, lower: -50.0, upper: 50.0}
   isolation: 1.0

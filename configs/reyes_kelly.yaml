@@ -31,9 +31,10 @@ observer:                        # Section 4.2, Eqs. (13), (16)-(18)
   lambda: [450.0, 200.0, 250.0, 350.0]   # Eq. (29)
   gamma: [18585.0, 10510.0]              # Eq. (29)
   dead_zone: {kind: bound}
-  detection: {kind: bound, floor: 1.0e-3}
+  detection: {kind: bound, margin: 0.1}   # the sampled-data bound, 10 % over (docs/paper.md)
   uncertainty:
     torque_bound: [8.049, 1.734]         # the Coulomb magnitudes of Section 5.1 [N m]
+    force_rate: 2000.0                   # a person's force changes at most this fast [N/s]
   gate: detection
   projection: {kind: box, lower: -50.0, upper: 50.0}   # U [N]
   isolation: 1.0                         # [N]

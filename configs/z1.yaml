@@ -27,10 +27,11 @@ observer:
   lambda: {minimum: 300.0}       # fdi.gains.design_lambda: light joints get more (docs/arms.md)
   gamma: {time_constant: 0.01}   # fdi.gains.design_gamma at the initial posture
   dead_zone: {kind: constant, value: 0.0}   # gated: adapt freely once the robust alarm latched (docs/arms.md)
-  detection: {kind: bound, floor: 1.0e-3, test: componentwise}
+  detection: {kind: bound, margin: 0.1, test: componentwise}   # 10 % over the bound, per component
   uncertainty:
     torque_bound: [0.3, 0.6, 0.3, 0.3, 0.3, 0.3]   # the declared Coulomb model
     mass_error: 0.05
+    force_rate: 2000.0           # a person's force changes at most this fast [N/s]
   gate: detection
   projection: {kind: box, lower: -50.0, upper: 50.0}
   isolation: 1.0

@@ -12,8 +12,10 @@ from typing import TYPE_CHECKING, Any
 from ._version import __version__
 
 if TYPE_CHECKING:
+    from .batch import simulate_batch, vary
     from .config import load_config, load_observer_config
     from .controller import ControlOutput, ImpedanceController, ImpedanceFilter
+    from .detectability import minimum_detectable_bias
     from .errors import ConfigError, DesignError, FdiError, ModelError, SimulationError
     from .gains import design_gamma, design_lambda, estimation_sensitivity, implied_time_constants
     from .metrics import Summary
@@ -34,7 +36,9 @@ if TYPE_CHECKING:
 
 # name -> the module of fdi that defines it
 _EXPORTS: dict[str, str] = {
+    **dict.fromkeys(["simulate_batch", "vary"], "batch"),
     **dict.fromkeys(["load_config", "load_observer_config"], "config"),
+    **dict.fromkeys(["minimum_detectable_bias"], "detectability"),
     **dict.fromkeys(["ControlOutput", "ImpedanceController", "ImpedanceFilter"], "controller"),
     **dict.fromkeys(
         ["ConfigError", "DesignError", "FdiError", "ModelError", "SimulationError"], "errors"
@@ -100,8 +104,11 @@ __all__ = [
     "load_config",
     "load_observer_config",
     "load_robot",
+    "minimum_detectable_bias",
     "simulate",
     "simulate_all",
+    "simulate_batch",
+    "vary",
 ]
 
 

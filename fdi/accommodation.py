@@ -3,11 +3,14 @@
 The policy decides each period whether to accommodate, and with what: ``activation``
 'after_detection' (once the alarm latched) or 'always'; ``correct_feedforward`` also
 corrects the J^T f term of Eq. (9), not only the impedance filter's input (docs/paper.md).
-``accommodate`` is the one implementation, called by both simulation engines.
+With a settle window, only an estimate that has settled is used, frozen at the value it
+settled at: a fault whose estimate keeps moving (spikes, noise) is not accommodated
+blindly. ``accommodate`` is the one implementation, called by both simulation engines.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -15,33 +18,79 @@ import numpy as np
 from ._jit import kernel
 from .records import AccommodationConfig
 
-__all__ = ["AccommodationParams", "accommodate", "accommodation_params"]
+__all__ = [
+    "AccommodationParams",
+    "accommodate",
+    "accommodation_params",
+    "new_accommodation_state",
+]
 
 
 class AccommodationParams(NamedTuple):
     enabled: bool  # this run accommodates (the 'accommodated' scenario)
     always: bool  # from the first sample, not only after the alarm
     correct_feedforward: bool
+    window: float  # [s]; 0: no settling
+    tolerance: float  # [N]
+
+
+# the policy's state: [has a frozen value, has a reference, time of the reference], then the
+# reference estimate (m,) and the frozen one (m,)
+HAS_FROZEN, HAS_REF, T_REF = range(3)
 
 
 def accommodation_params(cfg: AccommodationConfig, enabled: bool) -> AccommodationParams:
-    return AccommodationParams(enabled, cfg.activation == "always", cfg.correct_feedforward)
+    return AccommodationParams(
+        enabled,
+        cfg.activation == "always",
+        cfg.correct_feedforward,
+        float(cfg.settle_window),
+        float(cfg.settle_tolerance),
+    )
+
+
+def new_accommodation_state(m: int) -> np.ndarray:
+    return np.zeros(3 + 2 * m)
 
 
 @kernel
 def accommodate(
     P: AccommodationParams,
+    state: np.ndarray,
+    t: float,
     alarm: bool,
     w: np.ndarray,
     f_measured: np.ndarray,
     f_filter: np.ndarray,
     f_feedforward: np.ndarray,
+    used: np.ndarray,
 ) -> bool:
-    """The forces the controller uses this period: f_filter drives the impedance filter,
-    f_feedforward enters J^T f of Eq. (9). True when w was subtracted."""
+    """The forces the controller uses at time t [s]: f_filter drives the impedance filter,
+    f_feedforward enters J^T f of Eq. (9); used (m,): the estimate subtracted (zero when
+    none). True when an estimate was subtracted."""
+    m = w.shape[0]
     on = P.enabled and (P.always or alarm)
-    for i in range(w.shape[0]):
-        corrected = f_measured[i] - w[i] if on else f_measured[i]
+    if P.window > 0.0 and not on:
+        state[HAS_REF] = state[HAS_FROZEN] = 0.0  # settling counts from when it may act
+    elif P.window > 0.0:
+        # every window, compare w with its value a window ago: settled if it moved less than
+        # the tolerance, and then frozen there until it settles elsewhere
+        if state[HAS_REF] == 0.0 or t - state[T_REF] >= P.window - 1e-12:
+            if state[HAS_REF] != 0.0:
+                moved = 0.0
+                for i in range(m):
+                    moved += (w[i] - state[3 + i]) ** 2
+                if math.sqrt(moved) <= P.tolerance:
+                    for i in range(m):
+                        state[3 + m + i] = w[i]
+                    state[HAS_FROZEN] = 1.0
+            for i in range(m):
+                state[3 + i] = w[i]
+            state[HAS_REF], state[T_REF] = 1.0, t
+        on = on and state[HAS_FROZEN] != 0.0
+    for i in range(m):
+        used[i] = (state[3 + m + i] if P.window > 0.0 else w[i]) if on else 0.0
+        corrected = f_measured[i] - used[i]
         f_filter[i] = corrected
         f_feedforward[i] = corrected if P.correct_feedforward else f_measured[i]
     return on

@@ -25,7 +25,7 @@ from .gains import design_gamma, design_lambda
 from .records import Config
 from .robot import Robot
 from .run import OK
-from .sim import CHUNK, RunResult, RunSetup, build_run, execute, result
+from .sim import CHUNK, RunResult, RunSetup, build_run, execute, result, warn_substeps
 
 __all__ = ["simulate_batch", "vary"]
 
@@ -90,6 +90,7 @@ def simulate_batch(
         if robot is None:
             robot = robots[cfg.robot] = cfg.robot.build()
         setups.append(build_run(cfg, name, ideal=ideal, robot=robot, record=record))
+    warn_substeps(setups)
     compiled = [s for s in setups if s.engine == "compiled"]
     other = [s for s in setups if s.engine != "compiled"]
     done = {id(s): True for s in setups}

@@ -38,7 +38,7 @@ from .records import (
     Uncertainty,
 )
 from .robot import Robot, RobotSpec
-from .schema import Section
+from .schema import REQUIRED, Section
 from .thresholds import THRESHOLDS
 from .trajectory import TRAJECTORIES
 from .yamlio import read_yaml, read_yaml_file
@@ -146,6 +146,8 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
         torque_bound=unc.vector("torque_bound", n, 0.0, nonneg=True),
         force_bound=unc.vector("force_bound", m, 0.0, nonneg=True),
         mass_error=unc.number("mass_error", 0.0, nonneg=True),
+        force_rate=unc.vector("force_rate", m, 0.0, nonneg=True),
+        velocity_noise=unc.vector("velocity_noise", n, 0.0, nonneg=True),
     )
     if uncertainty.mass_error >= 1.0:
         raise ConfigError(f"{unc.key('mass_error')}: got {uncertainty.mass_error}, expected < 1")
@@ -160,7 +162,7 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
         projection=PROJECTIONS.parse(sec.section("projection"), dims),
         isolation=sec.number("isolation", 1.0, positive=True),
         detection_start=sec.number("detection_start", 0.0, nonneg=True),
-        force_hold=sec.choice("force_hold", ("zero_order", "first_order"), "zero_order"),
+        force_hold=sec.choice("force_hold", ("zero_order", "first_order"), "first_order"),
         alarm=AlarmPolicy(persistence=alarm.integer("persistence", 1, minimum=1)),
         design=design,
     )
@@ -170,10 +172,15 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
 
 
 def _accommodation(sec: Section) -> AccommodationConfig:
+    settle = sec.section("settle", required=False)
+    window = settle.number("window", 0.0, nonneg=True)
     cfg = AccommodationConfig(
         activation=sec.choice("activation", ("after_detection", "always"), "after_detection"),
         correct_feedforward=sec.boolean("correct_feedforward", True),
+        settle_window=window,
+        settle_tolerance=settle.number("tolerance", 0.0 if window == 0 else REQUIRED, nonneg=True),
     )
+    settle.done()
     sec.done()
     return cfg
 

@@ -5,7 +5,7 @@ plant's integration over the period, so the compiled engine and the reference en
 (``fdi.engine``, ``fdi.reference``) share it and differ only in who computes the terms and
 integrates the plant: the compiled rigid-body kernel or Pinocchio.
 
-Each period k, at t = k dt:
+Each period k, at t = k dt (``sample_time``):
 1. sense: the interaction force on the true state, the sensor's reading (noise, fault);
 2. diagnose: every observer takes this sample (observer 0 is the active one, the others
    are passive: they are computed and recorded, never acted on);
@@ -23,6 +23,7 @@ import numpy as np
 from . import series as S_
 from ._jit import kernel
 from .accommodation import AccommodationParams, accommodate
+from .clock import time_of
 from .controller import SINGULAR, ControllerParams, ControllerState, controller_step
 from .faults import fault_reading
 from .interaction import interaction_force
@@ -40,13 +41,14 @@ from .observer_kernel import (
 from .rigid_body import Terms
 from .trajectory import reference
 
-__all__ = ["LoopParams", "LoopState", "control_step"]
+__all__ = ["LoopParams", "LoopState", "control_step", "sample_time"]
 
 
 class LoopParams(NamedTuple):
     """Everything fixed about one run, as the kernels read it."""
 
     dt: float  # control period [s]
+    rate: float  # 1 / dt when that is a whole number of hertz, else 0 (see sample_time)
     steps: int  # samples: t = 0, dt, ..., (steps - 1) dt
     faulty: bool  # the sensor fault is injected
     force_code: int  # interaction kind and parameters
@@ -73,6 +75,8 @@ class LoopState(NamedTuple):
     observers: tuple[ObserverState, ...]
     ctrl: ControllerState
     fault_held: np.ndarray  # (m + 1,) the stuck fault's value
+    accommodation: np.ndarray  # the accommodation policy's state
+    w_used: np.ndarray  # (m,) the estimate subtracted this period
     z_true: np.ndarray  # (2m,) the diagnostics' impedance filter
     z_next: np.ndarray  # (2m,)
     acc: np.ndarray  # metrics accumulator
@@ -89,6 +93,12 @@ class LoopState(NamedTuple):
     dpd: np.ndarray  # (m,)
     ddpd: np.ndarray  # (m,)
     Rd: np.ndarray  # (3, 3)
+
+
+@kernel
+def sample_time(P: LoopParams, k: int) -> float:
+    """The time of sample k of the run P [s]."""
+    return time_of(k, P.dt, P.rate)
 
 
 @kernel
@@ -114,7 +124,7 @@ def control_step(
     rec (steps or 0, columns): the recording, row k written when it has rows.
     """
     dt = P.dt
-    t = k * dt
+    t = sample_time(P, k)
     m = S.f_true.shape[0]
     n = v.shape[0]
     J = T.J
@@ -140,7 +150,7 @@ def control_step(
         S.fault_true[i] = S.f_meas[i] - S.f_sensor[i]
     # 2. diagnose; the period is the difference of the sample times, as a logged run's would
     # be, so that replaying the recorded samples reproduces the observer bit for bit
-    period = t - (k - 1) * dt
+    period = t - sample_time(P, k - 1)
     for o in range(len(P.observers)):
         observer_step(
             P.observers[o], S.observers[o], T, t, period, dq, v_meas, S.tau_prev, S.f_meas, k > 0
@@ -149,7 +159,9 @@ def control_step(
     alarm = active.scal[ALARM] != 0.0
     # 3. act
     reference(P.traj_code, P.traj_p, t, S.pd, S.dpd, S.ddpd, S.Rd)
-    on = accommodate(P.accommodation, alarm, active.w, S.f_meas, S.f_filter, S.f_ff)
+    on = accommodate(
+        P.accommodation, S.accommodation, t, alarm, active.w, S.f_meas, S.f_filter, S.f_ff, S.w_used
+    )
     C = S.ctrl
     controller_step(P.ctrl, C, T, S.pd, S.dpd, S.ddpd, S.Rd, v_meas, dq_posture, S.f_filter, S.f_ff)
     # 4. diagnostics: the impedance error a person at the end effector feels (true force)
@@ -179,6 +191,8 @@ def control_step(
         singular,
         C.tau,
         q,
+        S.f_true,
+        dt,
     )
     if rec.shape[0] > 0:
         c = P.col
@@ -205,6 +219,7 @@ def control_step(
             row[c[S_.F_MEAS] + i] = S.f_meas[i]
             row[c[S_.FAULT_TRUE] + i] = S.fault_true[i]
             row[c[S_.W] + i] = active.w[i]
+            row[c[S_.W_USED] + i] = S.w_used[i]
             row[c[S_.XI] + i] = C.xi[i]
             row[c[S_.XI_TRUE] + i] = S.xi_true[i]
             row[c[S_.TASK_ERROR] + i] = C.error[i]

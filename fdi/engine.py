@@ -16,7 +16,7 @@ import numpy as np
 from numba import prange
 
 from ._jit import kernel, parallel
-from .control_loop import control_step
+from .control_loop import control_step, sample_time
 from .plant import plant_step
 from .rigid_body import difference, terms
 from .run import NON_FINITE, SINGULAR_MASS, Run
@@ -34,7 +34,7 @@ def advance(R: Run, k_end: int) -> None:
     noisy_v = R.velocity_noise.shape[0] > 0
     k = int(R.status[0])
     while k < k_end and k < steps:
-        t = k * dt
+        t = sample_time(P, k)
         for i in range(n):
             vm[i] = v[i] + (P.velocity_noise_std[i] * R.velocity_noise[k, i] if noisy_v else 0.0)
         if not terms(R.rb, R.work, q, vm, R.terms, False):

@@ -15,10 +15,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ._jit import kernel
+from .clock import time_of
 
 __all__ = ["MetricsParams", "Summary", "metrics_params", "metrics_step", "new_accumulator"]
 
-# accumulator entries; then max |tau| (n,), w (m,) and the true fault (m,) at the last sample
+# accumulator entries; then max |tau| (n,), w (m,) and the true fault (m,) at the last sample,
+# and the interaction force at the last sample (m,)
 (
     FALSE_ALARMS,
     EXCEED_PREV,
@@ -34,7 +36,8 @@ __all__ = ["MetricsParams", "Summary", "metrics_params", "metrics_step", "new_ac
     LIMIT,
     SAMPLES,
     XI_FINAL,
-) = range(14)
+    FORCE_RATE,
+) = range(15)
 HEAD = 16
 
 
@@ -67,7 +70,7 @@ def metrics_params(
 
 
 def new_accumulator(n: int, m: int) -> np.ndarray:
-    acc = np.zeros(HEAD + n + 2 * m)
+    acc = np.zeros(HEAD + n + 3 * m)
     acc[LAST_BAD] = acc[FIRST_AFTER] = -1.0
     return acc
 
@@ -86,8 +89,10 @@ def metrics_step(
     singular: bool,
     tau: np.ndarray,
     q: np.ndarray,
+    f_true: np.ndarray,
+    dt: float,
 ) -> None:
-    """Fold sample k (time t) into the accumulator."""
+    """Fold sample k (time t) into the accumulator; f_true (m,): the interaction force."""
     n, m = tau.shape[0], w.shape[0]
     before = t < P.onset if P.faulty else True
     after = t >= P.onset
@@ -127,9 +132,13 @@ def metrics_step(
             break
     for i in range(n):
         acc[HEAD + i] = max(acc[HEAD + i], abs(tau[i]))
+    last = HEAD + n + 2 * m
     for i in range(m):
         acc[HEAD + n + i] = w[i]
         acc[HEAD + n + m + i] = fault_true[i]
+        if k > 0:  # the largest rate of the force seen: the sampled-data bound assumes one
+            acc[FORCE_RATE] = max(acc[FORCE_RATE], abs(f_true[i] - acc[last + i]) / dt)
+        acc[last + i] = f_true[i]
     acc[XI_FINAL] = xi
     acc[SAMPLES] = k + 1
 
@@ -157,6 +166,7 @@ class Summary:
     impedance_error_max: float | None
     singular_steps: int
     joint_limit_violations: int
+    max_force_rate: float
     max_abs_torque: list[float] | None
     samples: int
     wall_time_s: float
@@ -175,6 +185,7 @@ class Summary:
         n: int,
         m: int,
         dt: float,
+        rate: float,
         onset: float,
         faulty: bool,
         fault_kind: str,
@@ -194,8 +205,8 @@ class Summary:
         settle = None
         if faulty and k and acc[LAST_OK] == 1.0:
             bad, first = int(acc[LAST_BAD]), int(acc[FIRST_AFTER])
-            settle = (bad + 1) * dt if bad >= 0 else first * dt
-        t_end = (k - 1) * dt
+            settle = time_of(bad + 1 if bad >= 0 else first, dt, rate)
+        t_end = time_of(k - 1, dt, rate)
         return cls(
             fault_onset=onset if faulty else None,
             fault_kind=fault_kind if faulty else None,
@@ -217,6 +228,7 @@ class Summary:
             impedance_error_max=float(acc[XI_MAX]) if k else None,
             singular_steps=int(acc[SINGULAR]),
             joint_limit_violations=int(acc[LIMIT]),
+            max_force_rate=float(acc[FORCE_RATE]),
             max_abs_torque=acc[HEAD : HEAD + n].tolist() if k else None,
             samples=k,
             wall_time_s=float(wall),

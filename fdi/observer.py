@@ -104,7 +104,7 @@ class FaultObserver:
             )
         self.robot, self.cfg = robot, cfg
         self.n, self.m = n, m
-        self.params = observer_params(cfg, n, m)
+        self.params = observer_params(cfg, n, m, robot.damping)
         self.state = new_observer_state(n, m)
         self._rb = robot.compiled
         if self._rb is not None:

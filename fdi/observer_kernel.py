@@ -45,6 +45,11 @@ __all__ = [
 HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN = range(8)
 # rows of ObserverState.coef, each (2n,): the discrete coefficients at the period dt
 PHI, PSI, INT_D, RAMP_L, RAMP_K = range(5)
+# the fraction of the way to the dead zone's boundary an adaptation step takes when the whole
+# step would pass it. 1 (straight onto it) makes a one-step correction whose loop gain is
+# about -1.1 while w slides along the boundary: rounding then grows into a chatter of 1e-6 N
+# (measured between the two engines); half the way damps it, and w converges as dt shrinks
+RELAX = 0.5
 # entries of ObserverState.out
 RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING = range(4)
 
@@ -55,8 +60,11 @@ class ObserverParams(NamedTuple):
     lam: np.ndarray  # (2n,) diagonal of Lambda [1/s]
     gamma: np.ndarray  # (m, m) learning rate
     tau_bar: np.ndarray  # (n,) declared torque bound / (1 - mass_error) [N m]
-    f_bar: np.ndarray  # (m,) declared force-sensor bound [N]
+    f_bar: np.ndarray  # (m,) declared force-sensor noise bound [N]
     model_gain: float  # mass_error / (1 - mass_error)
+    f_rate: np.ndarray  # (m,) declared bound of the interaction force's rate [N/s]
+    v_noise: np.ndarray  # (n,) declared joint-velocity noise bound [rad/s]
+    damping: np.ndarray  # (n,) viscous friction F of the model [N m s/rad]
     dz_code: int  # dead-zone threshold kind and parameters
     dz_p: np.ndarray
     det_code: int  # detection threshold kind and parameters
@@ -78,6 +86,7 @@ class ObserverState(NamedTuple):
     e: np.ndarray  # (2n,) estimation error x - xhat: position part, then velocity part
     eps_dz: np.ndarray  # (2n,) dead-zone threshold filter
     eps_det: np.ndarray  # (2n,) detection threshold filter
+    direct: np.ndarray  # (2n,) the part of the bound that enters e without the filter
     isolated: np.ndarray  # (m,) 1.0 on axes marked faulty
     v_prev: np.ndarray  # (n,) velocity at the period's start
     f_prev: np.ndarray  # (m,) force reading at the period's start
@@ -101,10 +110,13 @@ class ObserverState(NamedTuple):
     dw: np.ndarray  # (m,)
     w_new: np.ndarray  # (m,)
     solve_work: np.ndarray  # (m, m + 1)
+    step: np.ndarray  # (n,) the adaptation step's effect on e_v
+    e_trial: np.ndarray  # (2n,)
 
 
-def observer_params(cfg: ObserverConfig, n: int, m: int) -> ObserverParams:
-    """The kernel's view of an observer config (fresh writable arrays: one array type)."""
+def observer_params(cfg: ObserverConfig, n: int, m: int, damping: np.ndarray) -> ObserverParams:
+    """The kernel's view of an observer config (fresh writable arrays: one array type);
+    damping (n,): the model's viscous friction, through which velocity noise acts."""
     unc = cfg.uncertainty
     delta = float(unc.mass_error)
     return ObserverParams(
@@ -113,6 +125,9 @@ def observer_params(cfg: ObserverConfig, n: int, m: int) -> ObserverParams:
         tau_bar=np.array(unc.torque_bound, dtype=float) / (1.0 - delta),
         f_bar=np.array(unc.force_bound, dtype=float),
         model_gain=delta / (1.0 - delta),  # |1/s - 1| for s in [1 - delta, 1 + delta]
+        f_rate=np.array(unc.force_rate, dtype=float),
+        v_noise=np.array(unc.velocity_noise, dtype=float),
+        damping=np.array(damping, dtype=float),
         dz_code=int(cfg.dead_zone.code),
         dz_p=np.array(cfg.dead_zone.params(), dtype=float),
         det_code=int(cfg.detection.code),
@@ -135,6 +150,7 @@ def new_observer_state(n: int, m: int) -> ObserverState:
         e=z(2 * n),
         eps_dz=z(2 * n),
         eps_det=z(2 * n),
+        direct=z(2 * n),
         isolated=z(m),
         v_prev=z(n),
         f_prev=z(m),
@@ -158,6 +174,8 @@ def new_observer_state(n: int, m: int) -> ObserverState:
         dw=z(m),
         w_new=z(m),
         solve_work=z((m, m + 1)),
+        step=z(n),
+        e_trial=z(2 * n),
     )
     reset_observer_state(state)
     return state
@@ -165,7 +183,7 @@ def new_observer_state(n: int, m: int) -> ObserverState:
 
 def reset_observer_state(s: ObserverState) -> None:
     """Forget everything: the next update restarts with xhat = x and w = 0."""
-    for a in (s.w, s.e, s.eps_dz, s.eps_det, s.isolated, s.acc_prev, s.scal, s.out):
+    for a in (s.w, s.e, s.eps_dz, s.eps_det, s.direct, s.isolated, s.acc_prev, s.scal, s.out):
         a[...] = 0.0
     s.scal[DET_TIME] = np.nan
     s.scal[DT_COEF] = np.nan
@@ -206,30 +224,58 @@ def _norm(e: np.ndarray) -> float:
 
 
 @kernel
-def _eta_bound(P: ObserverParams, S: ObserverState) -> None:
-    """Componentwise bound (2n,) on the rate of the residual's drive over the period, in
-    state units: eta_v = |M^-1| tau_bar + |M^-1 J^T| f_bar + delta' |M^-1 u| + sampling."""
+def _eta_bound(P: ObserverParams, S: ObserverState, dt: float) -> None:
+    """The sampled-data bound's drive (2n,), per component of e and in state units, and its
+    direct part (docs/paper.md, "The sampled-data bound"):
+
+    eta_v = u_v + |M^-1 J^T| f_rate dt c + |change of the model acceleration| / 2, with
+            u_v = |M^-1| (tau_bar + F v_noise) + |M^-1 J^T| f_bar + delta' |M^-1 u| what the
+            model does not know, c = 1/4 for the first-order force hold, 1/2 for the
+            zero-order one, and the last term the state's motion within the period;
+    eta_q = v_noise + dt D / 8, D = 2 u_v + |M^-1 J^T| f_rate dt + |change of the model
+            acceleration|: the measured velocity in q's rate, and the chord the first-order
+            hold of q draws through a velocity whose slope varies by D within the period;
+    direct_v = 2 (Psi_v / dt) v_noise, the velocity noise that reaches e_v unfiltered.
+    """
     n = S.u.shape[0]
     m = S.w.shape[0]
     Minv, J, eta = S.Minv_prev, S.J_prev, S.eta
+    hold = 0.25 if P.first_order_force else 0.5
+    psi = S.coef[PSI]
+    has_acc = S.scal[HAS_ACC] != 0.0
     for i in range(n):
-        eta[i] = 0.0  # q' = v is exact: no position bound
+        # the state's motion within the period: the model acceleration is held while the
+        # true one moves; its change over the last period estimates that to first order
+        da = abs(S.acc[i] - S.acc_prev[i]) if has_acc else 0.0
         s_tau = 0.0
         s_u = 0.0
         for j in range(n):
-            s_tau += abs(Minv[i, j]) * P.tau_bar[j]
+            s_tau += abs(Minv[i, j]) * (P.tau_bar[j] + P.damping[j] * P.v_noise[j])
             s_u += Minv[i, j] * S.u[j]
-        x = s_tau + P.model_gain * abs(s_u)
+        unknown = s_tau + P.model_gain * abs(s_u)
+        rate = 0.0
         for k in range(m):
             mjt = 0.0  # (M^-1 J^T)[i, k]
             for j in range(n):
                 mjt += Minv[i, j] * J[k, j]
-            x += abs(mjt) * P.f_bar[k]
-        # sampling: the true acceleration moves within the period while the model's is held;
-        # half its change over the last period bounds that to first order
-        if S.scal[HAS_ACC] != 0.0:
-            x += 0.5 * abs(S.acc[i] - S.acc_prev[i])
-        eta[n + i] = x
+            unknown += abs(mjt) * P.f_bar[k]
+            rate += abs(mjt) * P.f_rate[k] * dt
+        eta[n + i] = unknown + hold * rate + 0.5 * da
+        eta[i] = P.v_noise[i] + dt * (2.0 * unknown + rate + da) / 8.0
+        S.direct[i] = 0.0
+        S.direct[n + i] = 2.0 * psi[n + i] / dt * P.v_noise[i]
+
+
+@kernel
+def _outside_dead_zone(P: ObserverParams, S: ObserverState, alpha: float) -> bool:
+    """Whether the residual after a fraction alpha of the adaptation step is outside the
+    dead zone (the step's effect on e_v is S.step per unit of alpha)."""
+    n = S.step.shape[0]
+    for i in range(n):
+        S.e_trial[i] = S.e[i]
+        S.e_trial[n + i] = S.e[n + i] - alpha * S.step[i]
+    r = _norm(S.e_trial)
+    return r > threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, S.e_trial, r)
 
 
 @kernel
@@ -266,8 +312,27 @@ def _adapt(P: ObserverParams, S: ObserverState) -> None:
         S.rhs[a] = r
     if not solve(A, S.rhs, S.dw, S.solve_work):
         return  # singular coupling: skip this period's adaptation rather than divide by 0
+    # the step moves e_v linearly: e_v(alpha) = e_v - alpha c, c = RAMP_L (JM^T dw). When
+    # the whole step would take the residual inside the dead zone, take only part of the way
+    # to the boundary (RELAX): the continuous law stops there, and a step past it would
+    # overshoot the fault by a step's worth (docs/paper.md, "Stopping at the dead zone")
+    for j in range(n):
+        s = 0.0
+        for k in range(m):
+            s += JM[k, j] * S.dw[k]
+        S.step[j] = coef[RAMP_L, n + j] * s
+    alpha = 1.0
+    if not _outside_dead_zone(P, S, 1.0):
+        lo, hi = 0.0, 1.0  # outside at lo (the residual that made it adapt), inside at hi
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            if _outside_dead_zone(P, S, mid):
+                lo = mid
+            else:
+                hi = mid
+        alpha = RELAX * hi
     for k in range(m):
-        S.w_new[k] = S.w[k] + S.dw[k]
+        S.w_new[k] = S.w[k] + alpha * S.dw[k]
     project(P.proj_code, P.proj_p, S.w_new)
     for j in range(n):
         s = 0.0
@@ -329,7 +394,7 @@ def observer_step(
             e[i] = coef[PHI, i] * e[i] + coef[PSI, i] * S.d[i]
         # thresholds (16): exact discrete filters of the bounds, held over the period
         if P.uses_bound:
-            _eta_bound(P, S)
+            _eta_bound(P, S, dt)
         phi, psi = coef[PHI], coef[PSI]
         threshold_advance(
             P.dz_code, P.dz_p, S.eps_dz, S.eta, phi, psi, S.v_prev, S.scal[PHI_MIN], S.scal[PSI_MIN]
@@ -349,8 +414,8 @@ def observer_step(
             S.acc_prev[i] = S.acc[i]
         S.scal[HAS_ACC] = 1.0
         r = _norm(e)
-        thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, e, r)
-        thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, e, r)
+        thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, e, r)
+        thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, S.direct, e, r)
         if S.scal[ALARM] == 0.0 and t >= P.detection_start:
             S.scal[OVER] = S.scal[OVER] + 1.0 if r > thr_det else 0.0
             if S.scal[OVER] >= P.persistence:
@@ -366,8 +431,8 @@ def observer_step(
                     S.isolated[k] = 1.0
     else:
         r = _norm(e)
-        thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, e, r)
-        thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, e, r)
+        thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, e, r)
+        thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, S.direct, e, r)
     # the model terms at this sample hold over the next period
     for i in range(n):
         S.v_prev[i] = v[i]

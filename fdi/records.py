@@ -89,15 +89,21 @@ class ControllerConfig:
 
 @record
 class Uncertainty:
-    """What the observer is told about what its model does not know (the eta-bar of Eq. 4).
+    """What the observer is told about what its model and sensors do not know (the eta-bar
+    of Eq. 4), and how fast the person's force can change.
 
-    torque_bound: unknown joint torques, (n,) [N m]; force_bound: force-sensor error,
-    (m,) [N]; mass_error: relative mass and inertia error (< 1).
+    torque_bound: unknown joint torques, (n,) [N m]; force_bound: force-sensor noise
+    amplitude, (m,) [N]; mass_error: relative mass and inertia error (< 1); force_rate: the
+    largest rate of change of the interaction force, (m,) [N/s]; velocity_noise: the
+    amplitude of the joint-velocity noise, (n,) [rad/s] (docs/paper.md, "The sampled-data
+    bound").
     """
 
     torque_bound: np.ndarray  # (n,)
     force_bound: np.ndarray  # (m,)
     mass_error: float
+    force_rate: np.ndarray  # (m,)
+    velocity_noise: np.ndarray  # (n,)
 
 
 @record
@@ -153,10 +159,14 @@ class ObserverConfig:
 @record
 class AccommodationConfig:
     """Section 4.3: activation 'after_detection' or 'always'; correct_feedforward also
-    subtracts w from the J^T f term of Eq. (9)."""
+    subtracts w from the J^T f term of Eq. (9). settle_window [s] > 0: accommodate only with
+    an estimate that moved less than settle_tolerance [N] over the last window, frozen there
+    (0: accommodate with w as it is)."""
 
     activation: str
     correct_feedforward: bool
+    settle_window: float = 0.0
+    settle_tolerance: float = 0.0
 
 
 @record

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .control_loop import control_step
+from .control_loop import control_step, sample_time
 from .plant import Plant
 from .robot import Robot
 from .run import NON_FINITE, Run
@@ -31,7 +31,7 @@ def advance_reference(R: Run, k_end: int, robot: Robot, plant: Plant) -> None:
     k = int(R.status[0])
     try:
         while k < k_end and k < steps:
-            t = k * dt
+            t = sample_time(P, k)
             vm = v + P.velocity_noise_std * R.velocity_noise[k] if noisy_v else v.copy()
             R.v_meas[:] = vm
             T = robot.terms(q, vm)

@@ -30,7 +30,7 @@ class Series(NamedTuple):
         return {"nq": "config", "n": "joint", "m": "task"}.get(self.size, "")
 
 
-# the order is the recorder's column order; the loop writes each by its index below
+# the order is the recorder's column order
 SERIES: tuple[Series, ...] = (
     Series("t", "", "s", "sample time"),
     Series(
@@ -45,6 +45,9 @@ SERIES: tuple[Series, ...] = (
     Series("f_measured", "m", "N, N m", "force-sensor reading, faulty after the onset"),
     Series("fault_true", "m", "N, N m", "fault actually added to the reading"),
     Series("w", "m", "N, N m", "fault estimate of the observer"),
+    Series(
+        "w_used", "m", "N, N m", "estimate subtracted from the reading (0 when not accommodating)"
+    ),
     Series("residual", "", "rad, rad/s", "the observer's residual ||e_x||"),
     Series("threshold", "", "rad, rad/s", "detection threshold"),
     Series("dead_zone", "", "rad, rad/s", "dead-zone threshold epsilon(t) of Eq. (18)"),
@@ -57,30 +60,31 @@ SERIES: tuple[Series, ...] = (
     Series("singular", "", "", "the controller damped a near-singular J", True),
     Series("accommodating", "", "", "w is subtracted from the reading", True),
 )
-(
-    T,
-    Q,
-    V,
-    V_MEAS,
-    TAU,
-    P,
-    P_D,
-    F_TRUE,
-    F_MEAS,
-    FAULT_TRUE,
-    W,
-    RESIDUAL,
-    THRESHOLD,
-    DEAD_ZONE,
-    XI,
-    XI_TRUE,
-    TASK_ERROR,
-    ALARM,
-    EXCEED,
-    ADAPTING,
-    SINGULAR,
-    ACCOMMODATING,
-) = range(len(SERIES))
+# each series' index, by name (a misspelt name fails at import); the kernels use these
+_INDEX = {s.name: i for i, s in enumerate(SERIES)}
+T = _INDEX["t"]
+Q = _INDEX["q"]
+V = _INDEX["v"]
+V_MEAS = _INDEX["v_measured"]
+TAU = _INDEX["tau"]
+P = _INDEX["p"]
+P_D = _INDEX["p_d"]
+F_TRUE = _INDEX["f_true"]
+F_MEAS = _INDEX["f_measured"]
+FAULT_TRUE = _INDEX["fault_true"]
+W = _INDEX["w"]
+W_USED = _INDEX["w_used"]
+RESIDUAL = _INDEX["residual"]
+THRESHOLD = _INDEX["threshold"]
+DEAD_ZONE = _INDEX["dead_zone"]
+XI = _INDEX["xi"]
+XI_TRUE = _INDEX["xi_true"]
+TASK_ERROR = _INDEX["task_error"]
+ALARM = _INDEX["alarm"]
+EXCEED = _INDEX["exceed"]
+ADAPTING = _INDEX["adapting"]
+SINGULAR = _INDEX["singular"]
+ACCOMMODATING = _INDEX["accommodating"]
 
 
 class Layout(NamedTuple):

@@ -18,7 +18,8 @@ from typing import NamedTuple
 import numpy as np
 
 from . import series
-from .accommodation import accommodation_params
+from .accommodation import accommodation_params, new_accommodation_state
+from .clock import control_rate
 from .control_loop import LoopParams, LoopState
 from .controller import controller_params, new_controller_state
 from .engine import advance
@@ -26,7 +27,7 @@ from .errors import FdiError, SimulationError
 from .faults import Bias
 from .metrics import Summary, metrics_params, new_accumulator
 from .observer_kernel import DET_TIME, new_observer_state, observer_params
-from .plant import Plant, new_plant_work, plant_params, stiffness
+from .plant import Plant, Stiffness, new_plant_work, plant_params, stiffness
 from .records import Config, ObserverConfig, Uncertainty
 from .reference import advance_reference
 from .rigid_body import new_terms, new_work
@@ -84,6 +85,8 @@ class RunSetup:
     plant_robot: Robot  # the true arm
     run: Run
     layout: series.Layout
+    stiffness: Stiffness  # the plant's stiffest joint at the start
+    too_few_substeps: bool  # the config's substeps are below what that joint needs
     wall: float = 0.0
 
 
@@ -96,8 +99,11 @@ def _normals(seed: int, stream: int, steps: int, size: int, needed: bool) -> np.
 
 
 def ideal_observer(obs: ObserverConfig, n: int, m: int) -> ObserverConfig:
-    """The observer told it has no model uncertainty (``--ideal``)."""
-    return dataclasses.replace(obs, uncertainty=Uncertainty(np.zeros(n), np.zeros(m), 0.0))
+    """The observer told it has no model or sensor uncertainty (``--ideal``); the force's
+    rate bound stays, since the person's force changes within a period in any plant."""
+    u = obs.uncertainty
+    ideal = Uncertainty(np.zeros(n), np.zeros(m), 0.0, u.force_rate, np.zeros(n))
+    return dataclasses.replace(obs, uncertainty=ideal)
 
 
 def choose_engine(engine: str, robot: Robot) -> str:
@@ -156,6 +162,7 @@ def build_run(
     lay = series.layout(nq, n, m)
     params = LoopParams(
         dt=float(dt),
+        rate=control_rate(float(dt)),
         steps=int(steps),
         faulty=faulty,
         force_code=int(cfg.interaction.code),
@@ -167,7 +174,7 @@ def build_run(
         traj_p=np.array(cfg.trajectory.params(T0.p, T0.R, robot.rotations), dtype=float),
         force_noise_std=force_std,
         velocity_noise_std=vel_std,
-        observers=tuple(observer_params(o, n, m) for o in observers),
+        observers=tuple(observer_params(o, n, m, robot.damping) for o in observers),
         ctrl=ctrl,
         accommodation=accommodation_params(cfg.accommodation, scenario == "accommodated"),
         metrics=metrics_params(
@@ -187,6 +194,8 @@ def build_run(
         observers=tuple(new_observer_state(n, m) for _ in observers),
         ctrl=new_controller_state(n, m),
         fault_held=z(m + 1),
+        accommodation=new_accommodation_state(m),
+        w_used=z(m),
         z_true=z(2 * m),
         z_next=z(2 * m),
         acc=new_accumulator(n, m),
@@ -208,16 +217,7 @@ def build_run(
     compiled = engine == "compiled"
     rb, rbp = robot.compiled, plant_robot.compiled
     stiff = stiffness(plant_robot, cfg.plant, q0, dt)
-    if 0 < cfg.plant.substeps < stiff.substeps and not ideal:
-        log.warning(
-            "fdi: %s: joint %s is stiff (%.0f 1/s): %d RK4 substeps per period are too few, "
-            "it needs %d; results depend on the step (set plant.substeps: auto)",
-            cfg.name,
-            stiff.joint,
-            stiff.rate,
-            cfg.plant.substeps,
-            stiff.substeps,
-        )
+    too_few = 0 < cfg.plant.substeps < stiff.substeps and not ideal
     run = Run(
         rb=rb,  # type: ignore[arg-type]
         work=new_work(rb) if compiled else None,  # type: ignore[arg-type]
@@ -242,7 +242,25 @@ def build_run(
         rec=z((steps if record else 0, lay.columns)),
         status=z(4),
     )
-    return RunSetup(cfg, scenario, engine, robot, plant_robot, run, lay)
+    return RunSetup(cfg, scenario, engine, robot, plant_robot, run, lay, stiff, too_few)
+
+
+def warn_substeps(setups: Sequence[RunSetup]) -> None:
+    """One line for the runs whose plant is integrated with too few RK4 substeps."""
+    few = [s for s in setups if s.too_few_substeps]
+    if not few:
+        return
+    worst = max(few, key=lambda s: s.stiffness.substeps)
+    what = f"{len(few)} of {len(setups)} runs" if len(setups) > 1 else worst.cfg.name
+    log.warning(
+        "fdi: %s: joint %s is stiff (%.0f 1/s): %d RK4 substeps per period are too few, it "
+        "needs %d; results depend on the step (set plant.substeps: auto)",
+        what,
+        worst.stiffness.joint,
+        worst.stiffness.rate,
+        worst.cfg.plant.substeps,
+        worst.stiffness.substeps,
+    )
 
 
 def execute(setup: RunSetup) -> bool:
@@ -293,6 +311,7 @@ def result(setup: RunSetup, completed: bool) -> RunResult:
         n=robot.nv,
         m=robot.m,
         dt=cfg.simulation.dt,
+        rate=R.params.rate,
         onset=cfg.fault.onset,
         faulty=setup.scenario != "healthy",
         fault_kind=cfg.fault.kind,
@@ -336,6 +355,7 @@ def simulate(
     setup = build_run(
         cfg, scenario, ideal=ideal, robot=robot, engine=engine, record=record, passive=passive
     )
+    warn_substeps([setup])
     return result(setup, execute(setup))
 
 

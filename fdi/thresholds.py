@@ -93,27 +93,32 @@ class PaperThreshold(Threshold):
 @THRESHOLDS.register
 @record
 class BoundThreshold(Threshold):
-    """The exact discrete filter (Eq. 16) of the declared uncertainty, per component of e_x.
+    """The sampled-data bound of the residual (docs/paper.md): the exact discrete filter
+    (Eq. 16) of the declared uncertainty per component of e_x, plus what enters e_x directly
+    (velocity noise), times (1 + margin), plus floor.
 
     test 'norm': ||e_x|| against the norm of the per-component bounds; 'componentwise':
-    every |e_i| against its own bound. floor: added to the bound (docs/config.md).
+    every |e_i| against its own bound. margin: relative, for what the first-order terms of
+    the bound leave out; floor: absolute [rad, rad/s] (default 0).
     """
 
     kind = "bound"
     code = 2
-    keys = ("floor", "test")
+    keys = ("margin", "floor", "test")
     uses_bound = True
     floor: float = 0.0
     componentwise: bool = False
+    margin: float = 0.0
 
     @classmethod
     def parse(cls, sec: Section, dims: Dims) -> BoundThreshold:
         floor = sec.number("floor", 0.0, nonneg=True)
         test = sec.choice("test", ("norm", "componentwise"), "norm")
-        return cls(floor, test == "componentwise")
+        margin = sec.number("margin", 0.0, nonneg=True)
+        return cls(floor, test == "componentwise", margin)
 
     def params(self) -> np.ndarray:
-        return np.array([self.floor, 1.0 if self.componentwise else 0.0])
+        return np.array([self.floor, 1.0 if self.componentwise else 0.0, self.margin])
 
 
 @kernel
@@ -149,8 +154,11 @@ def threshold_advance(
 
 
 @kernel
-def threshold_value(code: int, p: np.ndarray, eps: np.ndarray, e: np.ndarray, r: float) -> float:
-    """The threshold on r = ||e|| that the residual e (2n,) is tested against.
+def threshold_value(
+    code: int, p: np.ndarray, eps: np.ndarray, direct: np.ndarray, e: np.ndarray, r: float
+) -> float:
+    """The threshold on r = ||e|| that the residual e (2n,) is tested against; direct (2n,):
+    the part of the bound that enters e without the filter (kind 'bound').
 
     A componentwise bound is reported as the norm threshold that r crosses exactly when
     some |e_i| crosses its own bound, so one residual and one threshold describe it.
@@ -161,16 +169,17 @@ def threshold_value(code: int, p: np.ndarray, eps: np.ndarray, e: np.ndarray, r:
         return eps[0]
     if code != 2:
         raise ValueError("threshold_value: unknown threshold kind code")
-    floor = p[0]
+    floor, scale = p[0], 1.0 + p[2]
     s = 0.0
     for i in range(eps.shape[0]):
-        s += eps[i] * eps[i]
+        b = scale * (eps[i] + direct[i])
+        s += b * b
     norm_bound = math.sqrt(s) + floor
     if p[1] == 0.0 or r == 0.0:
         return norm_bound  # at r = 0 every positive threshold is the same test
     ratio = 0.0
     for i in range(eps.shape[0]):
-        bound = eps[i] + floor
+        bound = scale * (eps[i] + direct[i]) + floor
         if bound > 0.0:
             ratio = max(ratio, abs(e[i]) / bound)
         elif e[i] != 0.0:

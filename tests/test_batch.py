@@ -21,10 +21,15 @@ def test_a_run_in_a_batch_is_the_run_alone_whatever_the_threads():
     robot = base.robot.build()
     rng = np.random.default_rng(60)
     configs = [
-        vary(base, q0=rng.uniform([-0.8, 1.0], [0.2, 2.0]), fault_value=rng.uniform(-15, 15, 2),
-             seed=i, robot=robot)
+        vary(
+            base,
+            q0=rng.uniform([-0.8, 1.0], [0.2, 2.0]),
+            fault_value=rng.uniform(-15, 15, 2),
+            seed=i,
+            robot=robot,
+        )
         for i in range(6)
-    ]  # fmt: skip
+    ]
     scenarios = ["healthy", "fault", "accommodated"] * 2
     one = simulate_batch(configs, scenarios, record=True, workers=1)
     two = simulate_batch(configs, scenarios, record=True, workers=2)

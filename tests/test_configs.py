@@ -81,5 +81,5 @@ def test_componentwise_bound_never_flags_a_healthy_run():
     cfg = fdi.load_config(CONFIGS / "panda.yaml", ["simulation.horizon=3.0"])
     assert cfg.observer.detection.componentwise
     s = fdi.simulate(cfg, "healthy").series
-    ratio = s["residual"] / s["threshold"]
+    ratio = s["residual"][1:] / s["threshold"][1:]  # sample 0: both are 0 (xhat = x)
     assert ratio.max() < 1.0 and ratio.max() > 0.1

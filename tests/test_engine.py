@@ -26,7 +26,7 @@ VARIANTS = {
         "plant.velocity_noise_std=1.0e-3",
         "observer.uncertainty.force_bound=1.5",
     ],
-    "noise fault": ["fault={kind: noise, onset: 0.3, std: 3.0}"],
+    "noise fault": ["fault={kind: noise, onset: 0.3, std: 10.0}"],
     "sine trajectory": ["trajectory={kind: sine, amplitude: [0.01, 0.02], frequency: 2.0}"],
 }
 CASES = [(p.stem, []) for p in sorted(CONFIGS.glob("*.yaml"))]

@@ -42,7 +42,8 @@ def test_detection_time_is_the_callers_sample_time():
     cfg = load_config(REAL, ["simulation.horizon=0.3", "fault.onset=0.2"])
     s = fdi.simulate(cfg, "fault").summary
     k = round(s.detection_time / 1e-3)
-    assert s.detection_time == k * 1e-3 and repr(s.detection_time) == f"0.{k:03d}"
+    assert s.detection_time == k / 1000  # the double nearest the decimal time
+    assert repr(s.detection_time) == f"0.{k:03d}".rstrip("0")
 
 
 def _observer(assignments=()):
@@ -119,7 +120,7 @@ def test_estimate_moves_only_outside_the_dead_zone():
 def test_bound_threshold_bounds_the_residual_when_healthy(assignments):
     cfg = load_config(REAL, ["simulation.horizon=4.0", *assignments])
     r = fdi.simulate(cfg, "healthy")
-    ratio = r.series["residual"] / r.series["threshold"]
+    ratio = r.series["residual"][1:] / r.series["threshold"][1:]  # sample 0: both 0
     assert ratio.max() < 1.0, ratio.max()
     assert ratio.max() > 0.3  # and is not vacuous
     assert r.summary.false_alarms == 0 and r.summary.max_estimate_norm_before_fault == 0.0
@@ -192,7 +193,9 @@ def _replay(robot, cfg, s):
 
 
 def test_discrete_observer_matches_fine_step_continuous_integration():
-    cfg = load_config(IDEAL, ["simulation.horizon=0.4", "fault.onset=0.1", "observer.gate=none"])
+    # the reference holds the force reading of the period's start, as the zero-order hold
+    over = ["simulation.horizon=0.4", "fault.onset=0.1", "observer.gate=none"]
+    cfg = load_config(IDEAL, [*over, "observer.force_hold=zero_order"])
     run = fdi.simulate(cfg, "fault", ideal=True)
     robot = cfg.robot.build()
     s = run.series
@@ -217,6 +220,7 @@ def test_linear_part_is_exact_at_the_papers_lambda():
             "fault.onset=0.1",
             "observer.gate=none",
             "observer.gamma=1.0e-9",
+            "observer.force_hold=zero_order",
         ],
     )
     s = fdi.simulate(cfg, "fault", ideal=True).series
