@@ -13,6 +13,8 @@ from ._version import __version__
 
 if TYPE_CHECKING:
     from .batch import simulate_batch, vary
+    from .campaign_spec import CampaignSpec, load_campaign
+    from .campaigns import CampaignResult, campaign
     from .config import load_config, load_observer_config
     from .controller import ControlOutput, ImpedanceController, ImpedanceFilter
     from .detectability import minimum_detectable_bias
@@ -37,6 +39,8 @@ if TYPE_CHECKING:
 # name -> the module of fdi that defines it
 _EXPORTS: dict[str, str] = {
     **dict.fromkeys(["simulate_batch", "vary"], "batch"),
+    **dict.fromkeys(["CampaignSpec", "load_campaign"], "campaign_spec"),
+    **dict.fromkeys(["CampaignResult", "campaign"], "campaigns"),
     **dict.fromkeys(["load_config", "load_observer_config"], "config"),
     **dict.fromkeys(["minimum_detectable_bias"], "detectability"),
     **dict.fromkeys(["ControlOutput", "ImpedanceController", "ImpedanceFilter"], "controller"),
@@ -71,6 +75,8 @@ __all__ = [
     "ENGINES",
     "SCENARIOS",
     "AccommodationConfig",
+    "CampaignResult",
+    "CampaignSpec",
     "Config",
     "ConfigError",
     "ControlOutput",
@@ -97,10 +103,12 @@ __all__ = [
     "Summary",
     "Terms",
     "__version__",
+    "campaign",
     "design_gamma",
     "design_lambda",
     "estimation_sensitivity",
     "implied_time_constants",
+    "load_campaign",
     "load_config",
     "load_observer_config",
     "load_robot",

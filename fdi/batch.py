@@ -73,7 +73,8 @@ def simulate_batch(
     robots: dict[object, Robot] | None = None,
 ) -> list[RunResult]:
     """Run each config (in its scenario: one for all, or one per config) on the compiled
-    engine, ``workers`` threads at a time (default: numba's, the number of cores).
+    engine, ``workers`` threads at a time (default: numba's, the number of cores); with
+    one worker, one run after the other on this thread, with no threaded loop to compile.
 
     Runs whose arm the compiled kernels do not handle run one after the other on the
     reference engine (said once, in one line). record: keep the time series (memory grows
@@ -91,8 +92,9 @@ def simulate_batch(
             robot = robots[cfg.robot] = cfg.robot.build()
         setups.append(build_run(cfg, name, ideal=ideal, robot=robot, record=record))
     warn_substeps(setups)
-    compiled = [s for s in setups if s.engine == "compiled"]
-    other = [s for s in setups if s.engine != "compiled"]
+    serial = workers is not None and int(workers) <= 1
+    compiled = [s for s in setups if s.engine == "compiled" and not serial]
+    other = [s for s in setups if s.engine != "compiled" or serial]
     done = {id(s): True for s in setups}
     if compiled:
         done.update(_advance_together(compiled, workers))

@@ -13,6 +13,7 @@ matplotlib.use("Agg")  # files only: fdi never opens a window
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from .results import atomic_write
@@ -36,10 +37,19 @@ FIGURES = {
 }
 
 
-def _axes(ax: Axes | None) -> Axes:
+def axes_or_new(ax: Axes | None) -> Axes:
+    """``ax``, or the axes of a new figure of fdi's default size."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6.4, 3.6))
     return ax
+
+
+def save_png(fig: Figure, path: Path) -> Path:
+    """Lay ``fig`` out, write it to ``path`` as a PNG atomically, and close it."""
+    fig.tight_layout()
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    plt.close(fig)
+    return path
 
 
 def _mark_onset(ax: Axes, result: RunResult) -> list[Line2D]:
@@ -55,7 +65,7 @@ def _mark_onset(ax: Axes, result: RunResult) -> list[Line2D]:
 
 def plot_impedance_error(result: RunResult, ax: Axes | None = None) -> list[Line2D]:
     """||xi_true|| = ||p_d - p - p_f(f_true)|| against time (Figs. 2, 4 and 5)."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     s = result.series
     lines = ax.plot(
         s["t"], 1e3 * np.linalg.norm(s["xi_true"], axis=1), lw=1.2, label=f"{result.name}"
@@ -91,7 +101,7 @@ def plot_fault_estimates(
 
 def plot_residual(result: RunResult, ax: Axes | None = None) -> list[Line2D]:
     """||e_x|| against the detection threshold and the dead-zone threshold."""
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     s = result.series
     lines = ax.semilogy(s["t"], np.maximum(s["residual"], 1e-9), lw=1, label="||e_x||")
     lines += ax.semilogy(
@@ -128,9 +138,5 @@ def save_figures(results: Mapping[str, RunResult], out_dir: Path) -> list[Path]:
             else:
                 plot_residual(r, ax)
                 ax.set_title(f"Residual and thresholds, {scenario}")
-        fig.tight_layout()
-        path = Path(out_dir) / name
-        atomic_write(path, lambda f, fig=fig: fig.savefig(f, format="png", dpi=110))
-        plt.close(fig)
-        written.append(path)
+        written.append(save_png(fig, Path(out_dir) / name))
     return written
