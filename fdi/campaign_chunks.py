@@ -9,6 +9,7 @@ after the other on the worker's one thread. A run that fails is a row with its e
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import time
 from typing import Any
@@ -23,6 +24,7 @@ from .config import set_key
 from .detectability import minimum_detectable_bias
 from .errors import FdiError
 from .records import Config
+from .robot import RobotSpec
 from .sim import RunResult, axis_names
 
 __all__ = ["detect_chunk", "error_text", "run_chunk"]
@@ -31,6 +33,11 @@ __all__ = ["detect_chunk", "error_text", "run_chunk"]
 def error_text(exc: BaseException) -> str:
     """An exception as a row's error: an FdiError's own message, else its type and text."""
     return str(exc) if isinstance(exc, FdiError) else f"{type(exc).__name__}: {exc}"
+
+
+@functools.lru_cache(maxsize=8)
+def _axis_names(robot: RobotSpec) -> tuple[str, ...]:
+    return tuple(axis_names(robot.build()))  # once per arm, not once per row
 
 
 def _row(
@@ -49,7 +56,7 @@ def _row(
     value = getattr(cfg.fault, "value", None) if cfg is not None else None
     true_axes = None
     if value is not None and cfg is not None:
-        names = axis_names(cfg.robot.build())
+        names = _axis_names(cfg.robot)
         value = np.asarray(value, dtype=float)
         true_axes = [
             a for a, x in zip(names, value, strict=True) if abs(x) > cfg.observer.isolation
