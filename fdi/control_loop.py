@@ -28,7 +28,8 @@ from .controller import SINGULAR, ControllerParams, ControllerState, controller_
 from .faults import fault_reading
 from .interaction import interaction_force
 from .metrics import MetricsParams, metrics_step
-from .observer_kernel import (
+from .observer_kernel import observer_step
+from .observer_state import (
     ADAPTING,
     ALARM,
     DEAD_ZONE,
@@ -36,7 +37,6 @@ from .observer_kernel import (
     THRESHOLD,
     ObserverParams,
     ObserverState,
-    observer_step,
 )
 from .rigid_body import Terms
 from .trajectory import reference

@@ -20,7 +20,8 @@ import numpy as np
 from . import rigid_body
 from ._jit import as_array
 from .errors import FdiError
-from .observer_kernel import (
+from .observer_kernel import observer_step
+from .observer_state import (
     ADAPTING,
     ALARM,
     DEAD_ZONE,
@@ -30,7 +31,6 @@ from .observer_kernel import (
     THRESHOLD,
     new_observer_state,
     observer_params,
-    observer_step,
     reset_observer_state,
 )
 from .records import ObserverConfig

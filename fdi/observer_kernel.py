@@ -21,172 +21,43 @@ projected onto U. ``observer_step`` is the one implementation: the streaming
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
 from ._jit import kernel
 from .linalg import solve
+from .observer_state import (
+    ADAPTING,
+    ALARM,
+    DEAD_ZONE,
+    DET_TIME,
+    DT_COEF,
+    HAS_ACC,
+    HAS_PREV,
+    INT_D,
+    OVER,
+    PHI,
+    PHI_MIN,
+    PSI,
+    PSI_MIN,
+    RAMP_K,
+    RAMP_L,
+    RESIDUAL,
+    THRESHOLD,
+    ObserverParams,
+    ObserverState,
+)
 from .projection import project
-from .records import ObserverConfig
 from .rigid_body import Terms
 from .thresholds import threshold_advance, threshold_value
 
-__all__ = [
-    "ObserverParams",
-    "ObserverState",
-    "new_observer_state",
-    "observer_params",
-    "observer_step",
-    "reset_observer_state",
-]
+__all__ = ["RELAX", "observer_step"]
 
-# scalars of ObserverState.scal
-HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN = range(8)
-# rows of ObserverState.coef, each (2n,): the discrete coefficients at the period dt
-PHI, PSI, INT_D, RAMP_L, RAMP_K = range(5)
 # the fraction of the way to the dead zone's boundary an adaptation step takes when the whole
 # step would pass it. 1 (straight onto it) makes a one-step correction whose loop gain is
 # about -1.1 while w slides along the boundary: rounding then grows into a chatter of 1e-6 N
 # (measured between the two engines); half the way damps it, and w converges as dt shrinks
 RELAX = 0.5
-# entries of ObserverState.out
-RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING = range(4)
-
-
-class ObserverParams(NamedTuple):
-    """Everything fixed about one observer, as the kernel reads it."""
-
-    lam: np.ndarray  # (2n,) diagonal of Lambda [1/s]
-    gamma: np.ndarray  # (m, m) learning rate
-    tau_bar: np.ndarray  # (n,) declared torque bound / (1 - mass_error) [N m]
-    f_bar: np.ndarray  # (m,) declared force-sensor noise bound [N]
-    model_gain: float  # mass_error / (1 - mass_error)
-    f_rate: np.ndarray  # (m,) declared bound of the interaction force's rate [N/s]
-    v_noise: np.ndarray  # (n,) declared joint-velocity noise bound [rad/s]
-    damping: np.ndarray  # (n,) viscous friction F of the model [N m s/rad]
-    dz_code: int  # dead-zone threshold kind and parameters
-    dz_p: np.ndarray
-    det_code: int  # detection threshold kind and parameters
-    det_p: np.ndarray
-    proj_code: int  # fault set kind and parameters
-    proj_p: np.ndarray
-    gated: bool  # w adapts only once the alarm latched
-    isolation: float  # [N]
-    detection_start: float  # [s]
-    first_order_force: bool  # the force over a period is the mean of its end readings
-    persistence: int  # samples in a row over the threshold that latch the alarm
-    uses_bound: bool  # some threshold is built from the declared uncertainty
-
-
-class ObserverState(NamedTuple):
-    """Everything that changes, plus the kernel's scratch; one per observer."""
-
-    w: np.ndarray  # (m,) fault estimate [N]
-    e: np.ndarray  # (2n,) estimation error x - xhat: position part, then velocity part
-    eps_dz: np.ndarray  # (2n,) dead-zone threshold filter
-    eps_det: np.ndarray  # (2n,) detection threshold filter
-    direct: np.ndarray  # (2n,) the part of the bound that enters e without the filter
-    isolated: np.ndarray  # (m,) 1.0 on axes marked faulty
-    v_prev: np.ndarray  # (n,) velocity at the period's start
-    f_prev: np.ndarray  # (m,) force reading at the period's start
-    Minv_prev: np.ndarray  # (n, n) model terms at the period's start
-    J_prev: np.ndarray  # (m, n)
-    bias_prev: np.ndarray  # (n,)
-    fric_prev: np.ndarray  # (n,)
-    acc_prev: np.ndarray  # (n,) the model acceleration over the previous period
-    coef: np.ndarray  # (5, 2n) PHI, PSI, INT_D, RAMP_L, RAMP_K at the period DT_COEF
-    scal: np.ndarray  # (8,) HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN
-    out: np.ndarray  # (4,) RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING of the last step
-    u: np.ndarray  # (n,) scratch from here on
-    acc: np.ndarray  # (n,)
-    d: np.ndarray  # (2n,) s_k - c_k
-    int_e: np.ndarray  # (n,)
-    eta: np.ndarray  # (2n,)
-    JM: np.ndarray  # (m, n)
-    GJM: np.ndarray  # (m, n)
-    A: np.ndarray  # (m, m)
-    rhs: np.ndarray  # (m,)
-    dw: np.ndarray  # (m,)
-    w_new: np.ndarray  # (m,)
-    solve_work: np.ndarray  # (m, m + 1)
-    step: np.ndarray  # (n,) the adaptation step's effect on e_v
-    e_trial: np.ndarray  # (2n,)
-
-
-def observer_params(cfg: ObserverConfig, n: int, m: int, damping: np.ndarray) -> ObserverParams:
-    """The kernel's view of an observer config (fresh writable arrays: one array type);
-    damping (n,): the model's viscous friction, through which velocity noise acts."""
-    unc = cfg.uncertainty
-    delta = float(unc.mass_error)
-    return ObserverParams(
-        lam=np.array(cfg.Lambda, dtype=float),
-        gamma=np.array(cfg.Gamma, dtype=float),
-        tau_bar=np.array(unc.torque_bound, dtype=float) / (1.0 - delta),
-        f_bar=np.array(unc.force_bound, dtype=float),
-        model_gain=delta / (1.0 - delta),  # |1/s - 1| for s in [1 - delta, 1 + delta]
-        f_rate=np.array(unc.force_rate, dtype=float),
-        v_noise=np.array(unc.velocity_noise, dtype=float),
-        damping=np.array(damping, dtype=float),
-        dz_code=int(cfg.dead_zone.code),
-        dz_p=np.array(cfg.dead_zone.params(), dtype=float),
-        det_code=int(cfg.detection.code),
-        det_p=np.array(cfg.detection.params(), dtype=float),
-        proj_code=int(cfg.projection.code),
-        proj_p=np.array(cfg.projection.params(), dtype=float),
-        gated=cfg.gate == "detection",
-        isolation=float(cfg.isolation),
-        detection_start=float(cfg.detection_start),
-        first_order_force=cfg.force_hold == "first_order",
-        persistence=int(cfg.alarm.persistence),
-        uses_bound=bool(cfg.dead_zone.uses_bound or cfg.detection.uses_bound),
-    )
-
-
-def new_observer_state(n: int, m: int) -> ObserverState:
-    z = np.zeros
-    state = ObserverState(
-        w=z(m),
-        e=z(2 * n),
-        eps_dz=z(2 * n),
-        eps_det=z(2 * n),
-        direct=z(2 * n),
-        isolated=z(m),
-        v_prev=z(n),
-        f_prev=z(m),
-        Minv_prev=z((n, n)),
-        J_prev=z((m, n)),
-        bias_prev=z(n),
-        fric_prev=z(n),
-        acc_prev=z(n),
-        coef=z((5, 2 * n)),
-        scal=z(8),
-        out=z(4),
-        u=z(n),
-        acc=z(n),
-        d=z(2 * n),
-        int_e=z(n),
-        eta=z(2 * n),
-        JM=z((m, n)),
-        GJM=z((m, n)),
-        A=z((m, m)),
-        rhs=z(m),
-        dw=z(m),
-        w_new=z(m),
-        solve_work=z((m, m + 1)),
-        step=z(n),
-        e_trial=z(2 * n),
-    )
-    reset_observer_state(state)
-    return state
-
-
-def reset_observer_state(s: ObserverState) -> None:
-    """Forget everything: the next update restarts with xhat = x and w = 0."""
-    for a in (s.w, s.e, s.eps_dz, s.eps_det, s.direct, s.isolated, s.acc_prev, s.scal, s.out):
-        a[...] = 0.0
-    s.scal[DET_TIME] = np.nan
-    s.scal[DT_COEF] = np.nan
 
 
 @kernel

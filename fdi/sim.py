@@ -26,7 +26,7 @@ from .engine import advance
 from .errors import FdiError, SimulationError
 from .faults import Bias
 from .metrics import Summary, metrics_params, new_accumulator
-from .observer_kernel import DET_TIME, new_observer_state, observer_params
+from .observer_state import DET_TIME, new_observer_state, observer_params
 from .plant import Plant, Stiffness, new_plant_work, plant_params, stiffness
 from .records import Config, ObserverConfig, Uncertainty
 from .reference import advance_reference
