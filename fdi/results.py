@@ -8,7 +8,7 @@ import contextlib
 import io
 import json
 import os
-import tempfile
+import secrets
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -18,11 +18,24 @@ import numpy as np
 __all__ = ["atomic_write", "write_csv", "write_json", "write_npz"]
 
 
+def _open_new(path: Path) -> tuple[int, str]:
+    """A new file beside ``path`` with a fresh name, created with the permissions of any
+    new file (0666 less the umask), not mkstemp's owner-only 0600: results are often read
+    by others (a shared folder, a web server)."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    while True:
+        tmp = str(path.parent / f".{path.name}.{secrets.token_hex(6)}")
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+
+
 def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> Path:
     """Call ``write(f)`` on a temporary file beside ``path``, then rename it to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    fd, tmp = _open_new(path)
     try:
         with os.fdopen(fd, "wb") as f:
             write(f)

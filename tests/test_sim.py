@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import stat
 
 import numpy as np
 import pytest
@@ -220,3 +222,14 @@ def test_unrecorded_runs_keep_the_same_summary():
     for key in ("wall_time_s", "realtime_factor"):
         da.pop(key), db.pop(key)
     assert da == db
+
+
+def test_atomic_write_gives_a_new_file_the_usual_permissions(tmp_path):
+    # a result is a new file like any other: 0666 less the umask, not a temp file's 0600
+    mask = os.umask(0o022)
+    try:
+        path = atomic_write(tmp_path / "r.json", lambda f: f.write(b"{}"))
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
+    assert path.read_bytes() == b"{}" and [p.name for p in tmp_path.iterdir()] == ["r.json"]
