@@ -20,6 +20,7 @@ __all__ = [
     "cholesky",
     "exp3",
     "log3",
+    "matmul",
     "solve",
     "sym_eig_min",
 ]
@@ -85,6 +86,17 @@ def cho_inverse(L: np.ndarray, Ainv: np.ndarray) -> None:
     for i in range(n):
         for j in range(i + 1, n):
             Ainv[i, j] = Ainv[j, i]
+
+
+@kernel
+def matmul(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """out (r, c) = A (r, k) B (k, c); out may not be A or B."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            s = 0.0
+            for k in range(A.shape[1]):
+                s += A[i, k] * B[k, j]
+            out[i, j] = s
 
 
 @kernel

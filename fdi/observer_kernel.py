@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ._jit import kernel
-from .linalg import solve
+from .linalg import matmul, solve
 from .observer_state import (
     ADAPTING,
     ALARM,
@@ -158,18 +158,8 @@ def _adapt(P: ObserverParams, S: ObserverState) -> None:
     m = S.w.shape[0]
     Minv, J, G, coef = S.Minv_prev, S.J_prev, P.gamma, S.coef
     JM, GJM, A = S.JM, S.GJM, S.A
-    for k in range(m):
-        for j in range(n):
-            s = 0.0
-            for i in range(n):
-                s += J[k, i] * Minv[i, j]
-            JM[k, j] = s
-    for k in range(m):
-        for j in range(n):
-            s = 0.0
-            for c in range(m):
-                s += G[k, c] * JM[c, j]
-            GJM[k, j] = s
+    matmul(J, Minv, JM)
+    matmul(G, JM, GJM)
     # A = I + GJM diag(ramp_K) JM^T (M^-1 J^T = JM^T, M^-1 being symmetric)
     for a in range(m):
         for b in range(m):

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fdi.linalg import cho_inverse, cho_solve, cholesky, exp3, log3, solve, sym_eig_min
+from fdi.linalg import cho_inverse, cho_solve, cholesky, exp3, log3, matmul, solve, sym_eig_min
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 6, 7])
@@ -32,6 +32,16 @@ def test_cholesky_solve_inverse_and_eigenvalue(n):
         np.testing.assert_allclose(B @ y, b, atol=1e-11 * np.linalg.cond(B))
         lo = sym_eig_min(A, np.zeros((n, n)))
         assert lo == pytest.approx(np.linalg.eigvalsh(A).min(), rel=1e-12, abs=1e-14)
+
+
+@pytest.mark.parametrize("shape", [(1, 1, 1), (3, 7, 7), (2, 3, 6), (7, 6, 3)])
+def test_matmul_is_the_matrix_product(shape):
+    r, k, c = shape
+    rng = np.random.default_rng(sum(shape))
+    A, B = rng.normal(size=(r, k)), rng.normal(size=(k, c))
+    out = np.full((r, c), np.nan)
+    matmul(A, B, out)
+    np.testing.assert_allclose(out, A @ B, rtol=0, atol=1e-14 * k)
 
 
 def test_cholesky_refuses_what_is_not_positive_definite():
