@@ -56,6 +56,115 @@ def _acc(q, v, tau, f, fc, vc, m, a):
 
 
 @njit(cache=True, fastmath=False)
+def observer_period(
+    t,
+    dt,
+    q,
+    v,
+    qp,
+    vp,
+    taup,
+    fm0,
+    fm1,
+    fp,
+    mp,
+    w,
+    e,
+    eps,
+    acc_prev,
+    has_acc,
+    coef,
+    gamma,
+    tau_bar,
+    f_rate,
+    margin,
+    alarm,
+):
+    """The observer over the period that ended at t (model terms of its start: mp; coef
+    rows phi, psi, intd, rl, rk at dt); returns the alarm time (-1 while none)."""
+    phi, psi, intd, rl, rk = coef[0], coef[1], coef[2], coef[3], coef[4]
+    fh0, fh1 = 0.5 * (fp[0] + fm0), 0.5 * (fp[1] + fm1)  # first-order hold
+    u0 = taup[0] - (mp[10] * (fh0 - w[0]) + mp[12] * (fh1 - w[1]))
+    u1 = taup[1] - (mp[11] * (fh0 - w[0]) + mp[13] * (fh1 - w[1]))
+    ac0 = mp[3] * (u0 - mp[6]) + mp[4] * (u1 - mp[7])
+    ac1 = mp[4] * (u0 - mp[6]) + mp[5] * (u1 - mp[7])
+    dv0, dv1 = (v[0] - vp[0]) / dt - ac0, (v[1] - vp[1]) / dt - ac1
+    dq0 = (q[0] - qp[0]) / dt - 0.5 * (vp[0] + v[0])
+    dq1 = (q[1] - qp[1]) / dt - 0.5 * (vp[1] + v[1])
+    ie0, ie1 = psi[2] * e[2] + intd[2] * dv0, psi[3] * e[3] + intd[3] * dv1
+    e[0], e[1] = phi[0] * e[0] + psi[0] * dq0, phi[1] * e[1] + psi[1] * dq1
+    e[2], e[3] = phi[2] * e[2] + psi[2] * dv0, phi[3] * e[3] + psi[3] * dv1
+    # the sampled-data bound: friction through |M^-1|, the force's rate through
+    # |M^-1 J^T|, the model acceleration's change, and the chord on the position part
+    un0 = abs(mp[3]) * tau_bar[0] + abs(mp[4]) * tau_bar[1]
+    un1 = abs(mp[4]) * tau_bar[0] + abs(mp[5]) * tau_bar[1]
+    ra0 = (
+        (abs(mp[3] * mp[10] + mp[4] * mp[11]) + abs(mp[3] * mp[12] + mp[4] * mp[13])) * f_rate * dt
+    )
+    ra1 = (
+        (abs(mp[4] * mp[10] + mp[5] * mp[11]) + abs(mp[4] * mp[12] + mp[5] * mp[13])) * f_rate * dt
+    )
+    da0 = abs(ac0 - acc_prev[0]) if has_acc else 0.0
+    da1 = abs(ac1 - acc_prev[1]) if has_acc else 0.0
+    acc_prev[0], acc_prev[1] = ac0, ac1
+    eps[0] = phi[0] * eps[0] + psi[0] * dt * (2.0 * un0 + ra0 + da0) / 8.0
+    eps[1] = phi[1] * eps[1] + psi[1] * dt * (2.0 * un1 + ra1 + da1) / 8.0
+    eps[2] = phi[2] * eps[2] + psi[2] * (un0 + 0.25 * ra0 + 0.5 * da0)
+    eps[3] = phi[3] * eps[3] + psi[3] * (un1 + 0.25 * ra1 + 0.5 * da1)
+    r = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)
+    bound = math.sqrt(eps[0] ** 2 + eps[1] ** 2 + eps[2] ** 2 + eps[3] ** 2)
+    if alarm < 0 and r > (1.0 + margin) * bound:
+        alarm = t
+    if alarm >= 0 and r > bound:
+        # JM = J M^-1 (J = [[m10, m11], [m12, m13]], M^-1 = [[m3, m4], [m4, m5]])
+        jm00 = mp[10] * mp[3] + mp[11] * mp[4]
+        jm01 = mp[10] * mp[4] + mp[11] * mp[5]
+        jm10 = mp[12] * mp[3] + mp[13] * mp[4]
+        jm11 = mp[12] * mp[4] + mp[13] * mp[5]
+        g00, g01 = gamma[0] * jm00, gamma[0] * jm01
+        g10, g11 = gamma[1] * jm10, gamma[1] * jm11
+        b00 = 1 + g00 * rk[2] * jm00 + g01 * rk[3] * jm01
+        b01 = g00 * rk[2] * jm10 + g01 * rk[3] * jm11
+        b10 = g10 * rk[2] * jm00 + g11 * rk[3] * jm01
+        b11 = 1 + g10 * rk[2] * jm10 + g11 * rk[3] * jm11
+        r0, r1 = g00 * ie0 + g01 * ie1, g10 * ie0 + g11 * ie1
+        det = b00 * b11 - b01 * b10
+        dw0, dw1 = (b11 * r0 - b01 * r1) / det, (b00 * r1 - b10 * r0) / det
+        # a step that would end inside the dead zone goes half way to its boundary
+        s0 = rl[2] * (jm00 * dw0 + jm10 * dw1)
+        s1 = rl[3] * (jm01 * dw0 + jm11 * dw1)
+        alpha = 1.0
+        if math.sqrt(e[0] ** 2 + e[1] ** 2 + (e[2] - s0) ** 2 + (e[3] - s1) ** 2) <= bound:
+            lo, hi = 0.0, 1.0
+            for _ in range(50):
+                mid = 0.5 * (lo + hi)
+                rm = e[0] ** 2 + e[1] ** 2 + (e[2] - mid * s0) ** 2 + (e[3] - mid * s1) ** 2
+                if math.sqrt(rm) > bound:
+                    lo = mid
+                else:
+                    hi = mid
+            alpha = 0.5 * hi
+        nw0 = min(max(w[0] + alpha * dw0, -50.0), 50.0)
+        nw1 = min(max(w[1] + alpha * dw1, -50.0), 50.0)
+        e[2] -= rl[2] * (jm00 * (nw0 - w[0]) + jm10 * (nw1 - w[1]))
+        e[3] -= rl[3] * (jm01 * (nw0 - w[0]) + jm11 * (nw1 - w[1]))
+        w[0], w[1] = nw0, nw1
+    return alarm
+
+
+@njit(cache=True, fastmath=False)
+def coefficients(lam, dt, coef):
+    """The observer's discrete coefficients at period dt, rows as observer_period reads them."""
+    for i in range(4):
+        ph = math.exp(-lam[i] * dt)
+        ps = (1.0 - ph) / lam[i]
+        coef[0, i], coef[1, i] = ph, ps
+        coef[2, i] = (dt - ps) / lam[i]
+        coef[3, i] = (dt - ps) / (lam[i] * dt)
+        coef[4, i] = (0.5 * dt * dt - (dt - ps) / lam[i]) / (lam[i] * dt)
+
+
+@njit(cache=True, fastmath=False)
 def run_floor(
     steps, dt, q0, lam, gamma, tau_bar, f_rate, margin, Ad, Bz, Aacc, Mdinv, Kp, Kv, fc, onset, bias
 ):
@@ -70,11 +179,8 @@ def run_floor(
     qp, vp = q.copy(), v.copy()
     taup, fp = np.zeros(2), np.zeros(2)
     acc_prev = np.zeros(2)
-    phi = np.exp(-lam * dt)
-    psi = (1.0 - phi) / lam
-    intd = (dt - psi) / lam
-    rl = (dt - psi) / (lam * dt)
-    rk = (0.5 * dt * dt - (dt - psi) / lam) / (lam * dt)
+    coef = np.zeros((5, 4))
+    coefficients(lam, dt, coef)
     p0 = np.zeros(2)
     alarm = -1.0
     a1, a2, a3, a4 = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
@@ -91,76 +197,30 @@ def run_floor(
         fm0 = ft + (bias[0] if t >= onset else 0.0)
         fm1 = ft + (bias[1] if t >= onset else 0.0)
         if k > 0:  # the observer over the period that ended (terms of its start: mp)
-            fh0, fh1 = 0.5 * (fp[0] + fm0), 0.5 * (fp[1] + fm1)  # first-order hold
-            u0 = taup[0] - (mp[10] * (fh0 - w[0]) + mp[12] * (fh1 - w[1]))
-            u1 = taup[1] - (mp[11] * (fh0 - w[0]) + mp[13] * (fh1 - w[1]))
-            ac0 = mp[3] * (u0 - mp[6]) + mp[4] * (u1 - mp[7])
-            ac1 = mp[4] * (u0 - mp[6]) + mp[5] * (u1 - mp[7])
-            dv0, dv1 = (v[0] - vp[0]) / dt - ac0, (v[1] - vp[1]) / dt - ac1
-            dq0 = (q[0] - qp[0]) / dt - 0.5 * (vp[0] + v[0])
-            dq1 = (q[1] - qp[1]) / dt - 0.5 * (vp[1] + v[1])
-            ie0, ie1 = psi[2] * e[2] + intd[2] * dv0, psi[3] * e[3] + intd[3] * dv1
-            e[0], e[1] = phi[0] * e[0] + psi[0] * dq0, phi[1] * e[1] + psi[1] * dq1
-            e[2], e[3] = phi[2] * e[2] + psi[2] * dv0, phi[3] * e[3] + psi[3] * dv1
-            # the sampled-data bound: friction through |M^-1|, the force's rate through
-            # |M^-1 J^T|, the model acceleration's change, and the chord on the position part
-            un0 = abs(mp[3]) * tau_bar[0] + abs(mp[4]) * tau_bar[1]
-            un1 = abs(mp[4]) * tau_bar[0] + abs(mp[5]) * tau_bar[1]
-            ra0 = (
-                (abs(mp[3] * mp[10] + mp[4] * mp[11]) + abs(mp[3] * mp[12] + mp[4] * mp[13]))
-                * f_rate
-                * dt
+            alarm = observer_period(
+                t,
+                dt,
+                q,
+                v,
+                qp,
+                vp,
+                taup,
+                fm0,
+                fm1,
+                fp,
+                mp,
+                w,
+                e,
+                eps,
+                acc_prev,
+                k > 1,
+                coef,
+                gamma,
+                tau_bar,
+                f_rate,
+                margin,
+                alarm,
             )
-            ra1 = (
-                (abs(mp[4] * mp[10] + mp[5] * mp[11]) + abs(mp[4] * mp[12] + mp[5] * mp[13]))
-                * f_rate
-                * dt
-            )
-            da0 = abs(ac0 - acc_prev[0]) if k > 1 else 0.0
-            da1 = abs(ac1 - acc_prev[1]) if k > 1 else 0.0
-            acc_prev[0], acc_prev[1] = ac0, ac1
-            eps[0] = phi[0] * eps[0] + psi[0] * dt * (2.0 * un0 + ra0 + da0) / 8.0
-            eps[1] = phi[1] * eps[1] + psi[1] * dt * (2.0 * un1 + ra1 + da1) / 8.0
-            eps[2] = phi[2] * eps[2] + psi[2] * (un0 + 0.25 * ra0 + 0.5 * da0)
-            eps[3] = phi[3] * eps[3] + psi[3] * (un1 + 0.25 * ra1 + 0.5 * da1)
-            r = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)
-            bound = math.sqrt(eps[0] ** 2 + eps[1] ** 2 + eps[2] ** 2 + eps[3] ** 2)
-            if alarm < 0 and r > (1.0 + margin) * bound:
-                alarm = t
-            if alarm >= 0 and r > bound:
-                # JM = J M^-1 (J = [[m10, m11], [m12, m13]], M^-1 = [[m3, m4], [m4, m5]])
-                jm00 = mp[10] * mp[3] + mp[11] * mp[4]
-                jm01 = mp[10] * mp[4] + mp[11] * mp[5]
-                jm10 = mp[12] * mp[3] + mp[13] * mp[4]
-                jm11 = mp[12] * mp[4] + mp[13] * mp[5]
-                g00, g01 = gamma[0] * jm00, gamma[0] * jm01
-                g10, g11 = gamma[1] * jm10, gamma[1] * jm11
-                b00 = 1 + g00 * rk[2] * jm00 + g01 * rk[3] * jm01
-                b01 = g00 * rk[2] * jm10 + g01 * rk[3] * jm11
-                b10 = g10 * rk[2] * jm00 + g11 * rk[3] * jm01
-                b11 = 1 + g10 * rk[2] * jm10 + g11 * rk[3] * jm11
-                r0, r1 = g00 * ie0 + g01 * ie1, g10 * ie0 + g11 * ie1
-                det = b00 * b11 - b01 * b10
-                dw0, dw1 = (b11 * r0 - b01 * r1) / det, (b00 * r1 - b10 * r0) / det
-                # a step that would end inside the dead zone goes half way to its boundary
-                s0 = rl[2] * (jm00 * dw0 + jm10 * dw1)
-                s1 = rl[3] * (jm01 * dw0 + jm11 * dw1)
-                alpha = 1.0
-                if math.sqrt(e[0] ** 2 + e[1] ** 2 + (e[2] - s0) ** 2 + (e[3] - s1) ** 2) <= bound:
-                    lo, hi = 0.0, 1.0
-                    for _ in range(50):
-                        mid = 0.5 * (lo + hi)
-                        rm = e[0] ** 2 + e[1] ** 2 + (e[2] - mid * s0) ** 2 + (e[3] - mid * s1) ** 2
-                        if math.sqrt(rm) > bound:
-                            lo = mid
-                        else:
-                            hi = mid
-                    alpha = 0.5 * hi
-                nw0 = min(max(w[0] + alpha * dw0, -50.0), 50.0)
-                nw1 = min(max(w[1] + alpha * dw1, -50.0), 50.0)
-                e[2] -= rl[2] * (jm00 * (nw0 - w[0]) + jm10 * (nw1 - w[1]))
-                e[3] -= rl[3] * (jm01 * (nw0 - w[0]) + jm11 * (nw1 - w[1]))
-                w[0], w[1] = nw0, nw1
         # the controller, with accommodation after the alarm
         fc0 = fm0 - (w[0] if alarm >= 0 else 0.0)
         fc1 = fm1 - (w[1] if alarm >= 0 else 0.0)
@@ -208,3 +268,71 @@ def run_floor(
             q[i] += h / 6 * (v[i] + 2 * vs2[i] + 2 * vs3[i] + vs4[i])
             v[i] += h / 6 * (a1[i] + 2 * a2[i] + 2 * a3[i] + a4[i])
     return w, alarm
+
+
+# the streaming floor's state, one flat array: m [0:16], mp [16:32], e [32:36], eps [36:40],
+# w [40:42], qp [42:44], vp [44:46], fp [48:50], acc_prev [50:52], and scal [52:57]: has_prev,
+# has_acc, the alarm time, t_prev, the period the coefficients are for
+STATE_SIZE = 57
+
+
+def new_stream_state() -> np.ndarray:
+    st = np.zeros(STATE_SIZE)
+    st[54] = -1.0  # no alarm
+    return st
+
+
+@njit(cache=True, fastmath=False)
+def stream_update(t, q, v, tau, f, st, coef, lam, gamma, tau_bar, f_rate, margin):
+    """One sample of the closed-form observer, as a loop would call it from Python: what
+    ``FaultObserver.update`` does for this arm, written out (no records, no checks beyond
+    finiteness). tau: the torque over the period that ended at t, as ``update`` takes it.
+    Returns the alarm time (-1 while none)."""
+    m, mp, e, eps, w = st[0:16], st[16:32], st[32:36], st[36:40], st[40:42]
+    qp, vp, fp, acc_prev, scal = (
+        st[42:44],
+        st[44:46],
+        st[48:50],
+        st[50:52],
+        st[52:57],
+    )
+    for x in (q[0], q[1], v[0], v[1], tau[0], tau[1], f[0], f[1]):
+        if not math.isfinite(x):
+            return scal[2]
+    _model(q, v, m)
+    if scal[0] != 0.0:
+        dt = t - scal[3]
+        if dt != scal[4]:
+            coefficients(lam, dt, coef)
+            scal[4] = dt
+        scal[2] = observer_period(
+            t,
+            dt,
+            q,
+            v,
+            qp,
+            vp,
+            tau,
+            f[0],
+            f[1],
+            fp,
+            mp,
+            w,
+            e,
+            eps,
+            acc_prev,
+            scal[1] != 0.0,
+            coef,
+            gamma,
+            tau_bar,
+            f_rate,
+            margin,
+            scal[2],
+        )
+        scal[1] = 1.0
+    for i in range(16):
+        mp[i] = m[i]
+    for i in range(2):
+        qp[i], vp[i], fp[i] = q[i], v[i], f[i]
+    scal[0], scal[3] = 1.0, t
+    return scal[2]

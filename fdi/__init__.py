@@ -15,11 +15,14 @@ if TYPE_CHECKING:
     from .batch import simulate_batch, vary
     from .campaign_spec import CampaignSpec, load_campaign
     from .campaigns import CampaignResult, campaign
-    from .config import load_config, load_observer_config
+    from .config import DiagnosisSetup, load_config, load_diagnosis_config, load_observer_config
     from .controller import ControlOutput, ImpedanceController, ImpedanceFilter
     from .detectability import minimum_detectable_bias
-    from .errors import ConfigError, DesignError, FdiError, ModelError, SimulationError
+    from .diagnosis import Diagnosis, diagnose
+    from .errors import ConfigError, DesignError, FdiError, LogError, ModelError, SimulationError
     from .gains import design_gamma, design_lambda, estimation_sensitivity, implied_time_constants
+    from .log_schema import LogConfig, LogData, total_torque
+    from .logs import from_series, read_log, write_log
     from .metrics import Summary
     from .observer import Estimate, FaultObserver, Observer
     from .plant import Plant
@@ -31,8 +34,11 @@ if TYPE_CHECKING:
         ObserverConfig,
         PlantConfig,
         SimulationConfig,
+        StreamPolicy,
     )
     from .robot import Robot, RobotSpec, Terms, load_robot
+    from .rosbag import write_bag
+    from .sensor import SensorConfig, SensorModel
     from .sim import ENGINES, SCENARIOS, RunResult, simulate, simulate_all
     from .trajectory import Reference
 
@@ -41,16 +47,22 @@ _EXPORTS: dict[str, str] = {
     **dict.fromkeys(["simulate_batch", "vary"], "batch"),
     **dict.fromkeys(["CampaignSpec", "load_campaign"], "campaign_spec"),
     **dict.fromkeys(["CampaignResult", "campaign"], "campaigns"),
-    **dict.fromkeys(["load_config", "load_observer_config"], "config"),
+    **dict.fromkeys(
+        ["DiagnosisSetup", "load_config", "load_diagnosis_config", "load_observer_config"], "config"
+    ),
+    **dict.fromkeys(["Diagnosis", "diagnose"], "diagnosis"),
     **dict.fromkeys(["minimum_detectable_bias"], "detectability"),
     **dict.fromkeys(["ControlOutput", "ImpedanceController", "ImpedanceFilter"], "controller"),
     **dict.fromkeys(
-        ["ConfigError", "DesignError", "FdiError", "ModelError", "SimulationError"], "errors"
+        ["ConfigError", "DesignError", "FdiError", "LogError", "ModelError", "SimulationError"],
+        "errors",
     ),
     **dict.fromkeys(
         ["design_gamma", "design_lambda", "estimation_sensitivity", "implied_time_constants"],
         "gains",
     ),
+    **dict.fromkeys(["LogConfig", "LogData", "total_torque"], "log_schema"),
+    **dict.fromkeys(["from_series", "read_log", "write_log"], "logs"),
     **dict.fromkeys(["Summary"], "metrics"),
     **dict.fromkeys(["Estimate", "FaultObserver", "Observer"], "observer"),
     **dict.fromkeys(["Plant"], "plant"),
@@ -63,10 +75,13 @@ _EXPORTS: dict[str, str] = {
             "ObserverConfig",
             "PlantConfig",
             "SimulationConfig",
+            "StreamPolicy",
         ],
         "records",
     ),
     **dict.fromkeys(["Robot", "RobotSpec", "Terms", "load_robot"], "robot"),
+    **dict.fromkeys(["write_bag"], "rosbag"),
+    **dict.fromkeys(["SensorConfig", "SensorModel"], "sensor"),
     **dict.fromkeys(["ENGINES", "SCENARIOS", "RunResult", "simulate", "simulate_all"], "sim"),
     **dict.fromkeys(["Reference"], "trajectory"),
 }
@@ -82,11 +97,16 @@ __all__ = [
     "ControlOutput",
     "ControllerConfig",
     "DesignError",
+    "Diagnosis",
+    "DiagnosisSetup",
     "Estimate",
     "FaultObserver",
     "FdiError",
     "ImpedanceController",
     "ImpedanceFilter",
+    "LogConfig",
+    "LogData",
+    "LogError",
     "ModelError",
     "Observer",
     "ObserverConfig",
@@ -98,25 +118,35 @@ __all__ = [
     "RobotSpec",
     "RunResult",
     "SaturatingPotential",
+    "SensorConfig",
+    "SensorModel",
     "SimulationConfig",
     "SimulationError",
+    "StreamPolicy",
     "Summary",
     "Terms",
     "__version__",
     "campaign",
     "design_gamma",
     "design_lambda",
+    "diagnose",
     "estimation_sensitivity",
+    "from_series",
     "implied_time_constants",
     "load_campaign",
     "load_config",
+    "load_diagnosis_config",
     "load_observer_config",
     "load_robot",
     "minimum_detectable_bias",
+    "read_log",
     "simulate",
     "simulate_all",
     "simulate_batch",
+    "total_torque",
     "vary",
+    "write_bag",
+    "write_log",
 ]
 
 

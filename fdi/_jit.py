@@ -19,7 +19,7 @@ import numba
 import numpy as np
 from numba import njit
 
-__all__ = ["CACHE_DIR", "as_array", "kernel", "parallel"]
+__all__ = ["CACHE_DIR", "as_array", "entry_point", "kernel", "parallel"]
 
 
 def _cache_dir() -> str:
@@ -57,3 +57,23 @@ def as_array(a: object, dtype: type = float) -> np.ndarray:
     """
     x = np.ascontiguousarray(a, dtype=dtype)
     return x if x.flags.writeable else x.copy()
+
+
+def entry_point(dispatcher: object, *args: object) -> object:
+    """The compiled function for the types of ``args``, to call without numba's dispatch.
+
+    On every call, numba's dispatcher types each argument to pick the compiled version; for
+    records (NamedTuples of a few dozen arrays) that costs far more than the maths: the
+    observer's step took 12.5 us through the dispatcher against 1.3 us through its entry
+    point (the paper's arm, measured here). The entry point unboxes its arguments without
+    checking their types, so the caller must pass exactly the types of ``args`` every time
+    (``as_array`` arrays, Python floats and bools). Without numba compilation (the
+    NUMBA_DISABLE_JIT debugging switch) this is the Python function itself.
+    """
+    overloads = getattr(dispatcher, "overloads", None)
+    if overloads is None:
+        return dispatcher
+    sig = tuple(numba.typeof(a) for a in args)
+    if sig not in overloads:
+        dispatcher.compile(sig)  # type: ignore[attr-defined]
+    return overloads[sig].entry_point

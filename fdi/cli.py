@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -13,6 +14,7 @@ from typing import Any, NoReturn
 from ._version import __version__
 from .config import load_config
 from .errors import ConfigError, FdiError, ModelError
+from .logs import from_series, write_log
 from .records import Config
 from .results import write_csv, write_json, write_npz
 from .robot import Robot
@@ -80,6 +82,14 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument(
+        "--log",
+        choices=LOG_FORMATS,
+        default="csv",
+        help="also write each scenario as a log that fdi-diagnose reads (docs/integrators.md): "
+        "<scenario>.log.csv (the default), .csv.gz, .parquet, a ROS 2 bag (mcap or sqlite3), "
+        "or none",
+    )
+    p.add_argument(
         "--engine",
         choices=ENGINES,
         default="compiled",
@@ -117,14 +127,7 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
     robot = cfg.robot.build()
     summary: dict[str, Any] = {
         "config": cfg.path,
-        "robot": {
-            "name": robot.name,
-            "nq": robot.nq,
-            "nv": robot.nv,
-            "m": robot.m,
-            "ee_frame": robot.ee_frame,
-            "task": robot.task,
-        },
+        "robot": robot.describe(),
         "fdi_version": __version__,
         "ideal": bool(args.ideal),
         "overrides": list(args.set),
@@ -140,6 +143,7 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
         results[name] = r
         write_npz(out / f"{name}.npz", r.series)
         write_csv(out / f"{name}.csv", r.series, columns)
+        _write_log(out, name, robot, r, args.log)
         summary["scenarios"][name] = r.summary.to_dict()
         write_json(out / "summary.json", summary)
         print(_row(r), flush=True)
@@ -152,6 +156,26 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
         save_figures(results, out)
     print(f"results in {out}")
     return 0
+
+
+LOG_FORMATS = ("csv", "csv.gz", "parquet", "mcap", "sqlite3", "none")
+
+
+def _write_log(out: Path, name: str, robot: Robot, r: RunResult, fmt: str) -> None:
+    """The scenario as a robot would log it; replayed by fdi-diagnose it gives the same
+    estimate and alarms."""
+    if fmt == "none":
+        return
+    data = from_series(robot, r.series, name)
+    if fmt in ("mcap", "sqlite3"):
+        from .rosbag import write_bag  # rosbags only for bags
+
+        bag = out / f"{name}.bag"
+        if bag.exists():
+            shutil.rmtree(bag)
+        write_bag(bag, robot, data, storage=fmt)
+    else:
+        write_log(out / f"{name}.log.{fmt}", robot, data)
 
 
 def _config_names(robot: Robot) -> list[str]:

@@ -14,7 +14,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from .faults import FAULTS
 from .gains import design_gamma, design_lambda
 from .interaction import INTERACTIONS
 from .kinds import Dims
+from .log_schema import LogConfig
 from .potentials import POTENTIALS
 from .projection import PROJECTIONS
 from .records import (
@@ -35,21 +36,34 @@ from .records import (
     OutputConfig,
     PlantConfig,
     SimulationConfig,
+    StreamPolicy,
     Uncertainty,
 )
 from .robot import Robot, RobotSpec
 from .schema import REQUIRED, Section
+from .sensor import SensorConfig, SensorModel
 from .thresholds import THRESHOLDS
 from .trajectory import TRAJECTORIES
 from .yamlio import read_yaml, read_yaml_file
 
 __all__ = [
+    "DiagnosisSetup",
     "apply_override",
     "load_config",
+    "load_diagnosis_config",
     "load_observer_config",
     "parse_config",
     "parse_observer",
 ]
+
+
+class DiagnosisSetup(NamedTuple):
+    """What ``fdi-diagnose`` reads from a config."""
+
+    robot: Robot
+    observer: ObserverConfig
+    sensor: SensorConfig
+    log: LogConfig
 
 
 def _dims(robot: Robot) -> Dims:
@@ -152,6 +166,7 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
     if uncertainty.mass_error >= 1.0:
         raise ConfigError(f"{unc.key('mass_error')}: got {uncertainty.mass_error}, expected < 1")
     alarm = sec.section("alarm", required=False)
+    stream = sec.section("stream", required=False)
     cfg = ObserverConfig(
         Lambda=lam,
         Gamma=gamma,
@@ -165,8 +180,12 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
         force_hold=sec.choice("force_hold", ("zero_order", "first_order"), "first_order"),
         alarm=AlarmPolicy(persistence=alarm.integer("persistence", 1, minimum=1)),
         design=design,
+        stream=StreamPolicy(
+            max_gap=stream.number("max_gap", StreamPolicy.max_gap, positive=True),
+            invalid_limit=stream.integer("invalid_limit", StreamPolicy.invalid_limit, minimum=1),
+        ),
     )
-    for s in (unc, alarm, sec):
+    for s in (unc, alarm, stream, sec):
         s.done()
     return cfg
 
@@ -283,6 +302,21 @@ def load_config(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> 
     return replace(cfg, path=str(p))
 
 
+# the top-level sections of a config: an observer-only one has the first four
+_OBSERVER_SECTIONS = ("robot", "observer", "sensor", "log")
+_EXPERIMENT_SECTIONS = (
+    "plant",
+    "controller",
+    "accommodation",
+    "interaction",
+    "trajectory",
+    "initial",
+    "fault",
+    "simulation",
+    "output",
+)
+
+
 def load_observer_config(
     path: str | os.PathLike[str], overrides: Sequence[str] = ()
 ) -> tuple[Robot, ObserverConfig]:
@@ -290,10 +324,27 @@ def load_observer_config(
     a real arm needs nothing about simulation). Designed gains are designed at
     ``observer.posture`` (n angles), or, in a full experiment, at ``initial.q``; at the
     period ``observer.period`` [s] (default: ``simulation.dt``, else 1 ms)."""
+    setup = load_diagnosis_config(path, overrides)
+    return setup.robot, setup.observer
+
+
+def load_diagnosis_config(
+    path: str | os.PathLike[str], overrides: Sequence[str] = ()
+) -> DiagnosisSetup:
+    """What diagnosing a log needs: the ``robot``, ``observer``, ``sensor`` and ``log``
+    sections (the last two optional). A full experiment config is accepted too (its
+    simulation sections are not read); any other top-level key is refused."""
     p = Path(path)
     data = copy.deepcopy(read_config(p))
     for item in overrides:
         apply_override(data, item)
+    unknown = sorted(set(data) - set(_OBSERVER_SECTIONS) - set(_EXPERIMENT_SECTIONS))
+    if unknown:
+        raise ConfigError(
+            f"{unknown[0]}: unknown section; an observer config has "
+            f"{', '.join(_OBSERVER_SECTIONS)} (an experiment config also "
+            f"{', '.join(_EXPERIMENT_SECTIONS)})"
+        )
     top = Section(data, "", p.parent.resolve())
     robot = _build(RobotSpec.parse(top.section("robot")))
     obs = dict(top.raw("observer") or {})
@@ -304,4 +355,11 @@ def load_observer_config(
     if posture is not None:
         q0 = robot.integrate(robot.neutral(), extra.vector("posture", robot.nv, broadcast=False))
     dt = extra.number("period", positive=True)
-    return robot, parse_observer(Section(obs, "observer", top.base), robot, q0, dt)
+    observer = parse_observer(Section(obs, "observer", top.base), robot, q0, dt)
+    sensor = SensorConfig.parse(top.section("sensor", required=False))
+    try:
+        SensorModel(robot, sensor)
+    except FdiError as exc:
+        raise ConfigError(str(exc)) from None
+    log = LogConfig.parse(top.section("log", required=False))
+    return DiagnosisSetup(robot, observer, sensor, log)

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "DesignError", "FdiError", "ModelError", "SimulationError"]
+__all__ = [
+    "ConfigError",
+    "DesignError",
+    "FdiError",
+    "LogError",
+    "ModelError",
+    "SimulationError",
+]
 
 
 class FdiError(Exception):
@@ -24,3 +31,8 @@ class SimulationError(FdiError, RuntimeError):
 class DesignError(FdiError, ValueError):
     """A gain design cannot be done as asked: a fault direction is not observable at the
     posture, or a time constant is not a positive number."""
+
+
+class LogError(FdiError, ValueError):
+    """A log cannot be read, or does not fit the arm: a missing column or topic, times
+    that do not increase, an unknown format."""

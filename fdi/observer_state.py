@@ -23,6 +23,7 @@ __all__ = [
     "new_observer_state",
     "observer_params",
     "reset_observer_state",
+    "resync_observer_state",
 ]
 
 # scalars of ObserverState.scal
@@ -166,3 +167,13 @@ def reset_observer_state(s: ObserverState) -> None:
         a[...] = 0.0
     s.scal[DET_TIME] = np.nan
     s.scal[DT_COEF] = np.nan
+
+
+def resync_observer_state(s: ObserverState) -> None:
+    """After a gap in the samples: restart the estimation error and its thresholds from the
+    next sample (as at the start), keeping the estimate w, the alarm and the isolation."""
+    for a in (s.e, s.eps_dz, s.eps_det, s.direct, s.acc_prev):
+        a[...] = 0.0
+    s.scal[HAS_PREV] = 0.0
+    s.scal[HAS_ACC] = 0.0
+    s.scal[OVER] = 0.0

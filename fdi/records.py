@@ -33,6 +33,7 @@ __all__ = [
     "OutputConfig",
     "PlantConfig",
     "SimulationConfig",
+    "StreamPolicy",
     "Uncertainty",
     "frozen_array",
     "record",
@@ -115,6 +116,20 @@ class AlarmPolicy:
 
 
 @record
+class StreamPolicy:
+    """How the streaming observer treats a real sensor's samples (fdi.FaultObserver).
+
+    max_gap: a period longer than this [s] (dropped samples, a paused loop) is not
+    integrated: the observer re-synchronises on the next sample, keeping its estimate and
+    alarm; invalid_limit: this many non-finite samples in a row lower the sensor-health
+    flag, until ``acknowledge`` or ``reset``.
+    """
+
+    max_gap: float = 0.01
+    invalid_limit: int = 10
+
+
+@record
 class GainDesign:
     """How Lambda and Gamma were designed (``fdi.gains``), so that a run from another
     posture designs them again there. None: the config gives that matrix itself.
@@ -140,6 +155,7 @@ class ObserverConfig:
     detection_start: the alarm is armed from this time on [s] (the paper's T).
     force_hold: how the force reading is taken over a period: 'zero_order' (the reading at
     the period's start) or 'first_order' (the mean of the readings at its two ends).
+    stream: gaps and invalid samples of a real sensor (the simulator's samples have none).
     """
 
     Lambda: np.ndarray  # (2n,)
@@ -154,6 +170,7 @@ class ObserverConfig:
     force_hold: str
     alarm: AlarmPolicy
     design: GainDesign = GainDesign()
+    stream: StreamPolicy = StreamPolicy()
 
 
 @record

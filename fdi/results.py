@@ -5,6 +5,7 @@ so an interrupted run keeps the scenarios it finished."""
 from __future__ import annotations
 
 import contextlib
+import gzip
 import io
 import json
 import os
@@ -79,7 +80,7 @@ def write_npz(path: Path, series: Mapping[str, np.ndarray]) -> Path:
 def write_csv(path: Path, series: Mapping[str, np.ndarray], names: Sequence[str]) -> Path:
     """One column per scalar series and per vector component, named by ``names``
     (``fdi.series.column_names``); floats at full precision (the shortest text that reads
-    back to the same double), booleans as 0/1."""
+    back to the same double), booleans as 0/1; gzip-compressed when ``path`` ends in .gz."""
     cols: list[np.ndarray] = []
     kinds: list[bool] = []
     for arr in series.values():
@@ -92,9 +93,14 @@ def write_csv(path: Path, series: Mapping[str, np.ndarray], names: Sequence[str]
     rows = len(cols[0]) if cols else 0
     lists = [c.astype(int).tolist() if b else c.tolist() for c, b in zip(cols, kinds, strict=True)]
 
-    def write(f: io.BufferedWriter) -> None:
+    def write(raw: io.BufferedWriter) -> None:
+        # mtime=0: the same data gives the same bytes
+        z = gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) if Path(path).suffix == ".gz" else None
+        f = z or raw
         f.write((",".join(names) + "\n").encode())
         for i in range(rows):
             f.write((",".join(repr(col[i]) for col in lists) + "\n").encode())
+        if z is not None:
+            z.close()
 
     return atomic_write(path, write)

@@ -129,8 +129,10 @@ def export(
         inertia=inertia,
         gravity=np.array(model.gravity.linear, dtype=float),
         frame_joint=int(frame.parentJoint),
-        frame_R=np.ascontiguousarray(frame.placement.rotation, dtype=float),
-        frame_p=np.ascontiguousarray(frame.placement.translation, dtype=float),
+        # copies: eigenpy hands out views of the model's memory, which adding a frame to
+        # the model reallocates (a view would then read freed memory)
+        frame_R=np.array(frame.placement.rotation, dtype=float, copy=True),
+        frame_p=np.array(frame.placement.translation, dtype=float, copy=True),
         rows=np.array(rows, dtype=np.int64),
         damping=np.array(damping, dtype=float),
     )

@@ -67,7 +67,9 @@ class Robot:
 
     nq: size of a configuration; nv: size of a velocity (nq != nv for continuous joints);
     m: task dimension. One ``pin.Data`` is kept per Robot, so a Robot is not thread-safe:
-    build one per thread.
+    build one per thread. ``model`` is this Robot's own; to add a frame (a sensor's, say),
+    add it to a copy and build a new Robot from that, since the Robot's ``pin.Data`` and
+    compiled arrays are made for the model as it was.
     """
 
     def __init__(
@@ -135,6 +137,17 @@ class Robot:
         )
 
     # -- dynamics -------------------------------------------------------------------------
+    def describe(self) -> dict[str, Any]:
+        """What a summary.json says of the arm: name, sizes, end-effector frame, task."""
+        return {
+            "name": self.name,
+            "nq": self.nq,
+            "nv": self.nv,
+            "m": self.m,
+            "ee_frame": self.ee_frame,
+            "task": self.task,
+        }
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """M(q), (nv, nv), symmetric positive definite."""
         return pin.crba(self.model, self.data, q).copy()
@@ -370,10 +383,12 @@ def load_robot(
             raise ModelError(f"gravity: got {gravity!r}, expected 3 finite numbers [m/s^2]")
         gravity = tuple(float(x) for x in g)
     locked = None if locked_joints is None else tuple(locked_joints)
-    model, name, table_frame = _model(text, locked, gravity)  # type: ignore[arg-type]
+    cached, name, table_frame = _model(text, locked, gravity)  # type: ignore[arg-type]
     if ee_frame is None:
-        ee_frame = table_frame or default_ee_frame(model)
-    return Robot(model, ee_frame, task, viscous_friction, name)
+        ee_frame = table_frame or default_ee_frame(cached)
+    # each Robot its own model: a frame added to one (robot.model.addFrame) must not grow
+    # the model under another Robot's pin.Data, which Pinocchio would then write past
+    return Robot(cached.copy(), ee_frame, task, viscous_friction, name)
 
 
 @record

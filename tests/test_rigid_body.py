@@ -118,3 +118,34 @@ def test_unsupported_joints_are_named():
     assert rbk.unsupported_joints(model) == ["ball (JointModelSpherical)"]
     with pytest.raises(ValueError, match=r"joints the compiled kernels do not handle: ball"):
         rbk.export(model, model.getFrameId("tip"), (0, 1, 2), np.zeros(3))
+
+
+def test_the_export_owns_its_arrays():
+    # eigenpy hands out views of the model's memory; adding frames reallocates it, and an
+    # export that kept views would then read freed memory (found by tests/test_diagnose.py)
+    robot = fdi.load_robot(CONFIGS / "reyes_kelly.yaml")
+    rb = rbk.export(robot.model, robot.frame_id, robot.rows, robot.damping)
+    before = [np.array(a, copy=True) for a in rb]
+    ee = robot.model.frames[robot.frame_id]
+    for i in range(64):
+        robot.model.addFrame(
+            pin.Frame(
+                f"extra{i}",
+                ee.parentJoint,
+                robot.frame_id,
+                pin.SE3.Random(),
+                pin.FrameType.OP_FRAME,
+            )
+        )
+    for a, b in zip(rb, before, strict=True):
+        assert np.array_equal(a, b) and (not isinstance(a, np.ndarray) or a.flags.owndata)
+
+
+def test_robots_do_not_share_their_model():
+    # a frame added to one Robot's model must not grow the model under another's pin.Data
+    a = fdi.load_robot(CONFIGS / "reyes_kelly.yaml")
+    b = fdi.load_robot(CONFIGS / "reyes_kelly.yaml")
+    n = b.model.nframes
+    a.model.addFrame(pin.Frame("extra", 1, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    assert b.model.nframes == n and a.model.nframes == n + 1
+    assert len(b.data.oMf) == n

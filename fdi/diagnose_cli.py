@@ -1,0 +1,134 @@
+"""``fdi-diagnose``: a logged run of an arm through the observer. Exit codes: 0 success, 1
+runtime failure, 2 bad config, log or arguments, 130 interrupted (what was done is kept)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ._version import __version__
+from .cli import _console, _Parser
+from .config import load_diagnosis_config
+from .diagnosis import DIAGNOSIS_SERIES, diagnose
+from .errors import ConfigError, FdiError, LogError, ModelError
+from .logs import read_log
+from .results import write_csv, write_json, write_npz
+from .sensor import SensorModel
+from .sim import axis_names
+
+__all__ = ["main"]
+
+log = logging.getLogger("fdi")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="fdi-diagnose",
+        description="Diagnose a logged run (CSV, Parquet or a ROS 2 bag): the observer over "
+        "every sample. Writes summary.json, the diagnosis series (.npz, .csv) and figures.",
+    )
+    p.add_argument("log", metavar="LOG", help="log file (.csv, .csv.gz, .parquet) or bag")
+    p.add_argument("--config", required=True, metavar="CONFIG", help="robot/observer YAML file")
+    p.add_argument("--out", metavar="DIR", help="output folder (default runs/<log name>)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key with a YAML value",
+    )
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--version", action="version", version=f"fdi {__version__}")
+    return p
+
+
+def _columns(names: list[str]) -> list[str]:
+    out = []
+    for k, (size, _, _) in DIAGNOSIS_SERIES.items():
+        out.extend([f"{k}_{a}" for a in names] if size == "m" else [k])
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    setup = load_diagnosis_config(args.config, args.set)
+    robot = setup.robot
+    model = SensorModel(robot, setup.sensor)
+    data = read_log(args.log, robot, model.columns, setup.log)
+    stem = Path(args.log).name.split(".")[0]
+    out = Path(args.out or Path("runs") / f"diagnosis_{stem}")
+    names = axis_names(robot)
+    bar: Any = None
+    if not args.no_progress and len(data.t) >= 20_000 and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(data.t), unit="sample", file=sys.stderr, leave=False)
+    last = [0]
+
+    def progress(done: int) -> None:
+        if bar is not None:
+            bar.update(done - last[0])
+            last[0] = done
+
+    try:
+        d = diagnose(data, robot, setup.observer, setup.sensor, progress=progress, axis_names=names)
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = {
+        "config": str(args.config),
+        "robot": robot.describe(),
+        "sensor_frame": setup.sensor.frame,
+        "fdi_version": __version__,
+        "overrides": list(args.set),
+        **d.summary,
+    }
+    write_npz(out / "diagnosis.npz", d.series)
+    write_csv(out / "diagnosis.csv", d.series, _columns(names))
+    write_json(out / "summary.json", summary)
+    s = d.summary
+    det = "-" if s["detection_time"] is None else f"{s['detection_time']:.3f} s"
+    w = ", ".join(f"{k} {v:.2f}" for k, v in s["fault_estimate_final"].items())
+    health = "yes" if s["sensor_ok_final"] else "no"
+    print(
+        f"{data.source}: {s['samples']} samples over {s['duration']:.3f} s; detected: "
+        f"{'yes' if s['detected'] else 'no'} ({det}); isolated: "
+        f"{', '.join(s['isolated_axes']) or '-'}; w = [{w}] N; invalid samples "
+        f"{s['invalid_samples']}, gaps {s['gaps']}, sensor ok: {health}"
+    )
+    if not d.completed:
+        log.warning("fdi-diagnose: interrupted; kept the %d samples done in %s", s["samples"], out)
+        return 130
+    if not args.no_plots:
+        from .diagnosis_plots import save_diagnosis
+
+        save_diagnosis(d, out, names)
+    print(f"results in {out}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    _console()
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    try:
+        return run(args)
+    except (ConfigError, ModelError, LogError) as exc:
+        log.error("fdi-diagnose: error: %s", exc)
+        return 2
+    except KeyboardInterrupt:
+        log.warning("fdi-diagnose: interrupted")
+        return 130
+    except FdiError as exc:
+        log.error("fdi-diagnose: error: %s", exc)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""A logged run through the observer: the diagnosis of a real arm's data.
+
+``diagnose`` feeds a ``LogData`` to a ``FaultObserver`` sample by sample, exactly as a
+1 kHz loop would: at row k the state and force of row k and the torque of row k - 1 (the
+torque applied over the period that ended at row k), the wrench converted to the task axes
+by the sensor model. Replaying a log that ``fdi-sim`` wrote reproduces the simulator's
+estimate and alarms bit for bit (tests/test_diagnose.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .log_schema import LogData
+from .observer import FaultObserver
+from .records import ObserverConfig
+from .robot import Robot
+from .sensor import SensorConfig, SensorModel
+from .sim import axis_names as task_axes
+
+__all__ = ["DIAGNOSIS_SERIES", "Diagnosis", "diagnose"]
+
+# recorded per sample: name -> (size, unit, meaning); size '' scalar, 'm' task axes
+DIAGNOSIS_SERIES = {
+    "t": ("", "s", "sample time"),
+    "f": ("m", "N, N m", "the force the observer took: the reading in the task axes"),
+    "residual": ("", "rad, rad/s", "the observer's residual ||e_x||"),
+    "threshold": ("", "rad, rad/s", "detection threshold"),
+    "dead_zone": ("", "rad, rad/s", "dead-zone threshold epsilon(t)"),
+    "w": ("m", "N, N m", "fault estimate"),
+    "alarm": ("", "", "the alarm has latched"),
+    "valid": ("", "", "the sample was finite and taken"),
+    "gap": ("", "", "the observer re-synchronised after a gap"),
+    "sensor_ok": ("", "", "the sensor-health flag"),
+}
+
+
+@dataclasses.dataclass
+class Diagnosis:
+    """The diagnosis of one log. series: DIAGNOSIS_SERIES by name, first axis time;
+    summary: what summary.json holds; completed: False when interrupted."""
+
+    series: dict[str, np.ndarray]
+    summary: dict[str, Any]
+    completed: bool = True
+
+
+def _runs(flags: np.ndarray) -> int:
+    """The number of runs of True in a boolean series."""
+    return int(np.sum(flags[1:] & ~flags[:-1]) + (1 if len(flags) and flags[0] else 0))
+
+
+def diagnose(
+    log: LogData,
+    robot: Robot,
+    observer: ObserverConfig | FaultObserver,
+    sensor: SensorConfig | None = None,
+    *,
+    progress: Callable[[int], None] | None = None,
+    axis_names: list[str] | None = None,
+) -> Diagnosis:
+    """Run the observer over ``log``; ``observer`` a config, or an observer to continue.
+
+    progress: called with the number of samples done, every 1000 samples. A Ctrl-C stops
+    the run and returns what was done, with ``completed`` False.
+    """
+    obs = observer if isinstance(observer, FaultObserver) else FaultObserver(robot, observer)
+    model = SensorModel(robot, sensor or SensorConfig())
+    if tuple(log.columns) != tuple(model.columns):
+        raise ValueError(f"log columns {log.columns} are not the sensor's {model.columns}")
+    N, m = len(log.t), robot.m
+    rec = {
+        k: np.zeros((N, m) if size == "m" else N) for k, (size, _, _) in DIAGNOSIS_SERIES.items()
+    }
+    done, completed = 0, True
+    try:
+        for k in range(N):
+            q = log.q[k]
+            f = model.to_task(q, log.wrench[k])
+            e = obs.update(log.t[k], q, log.v[k], log.tau[k - 1] if k else None, f)
+            rec["t"][k], rec["f"][k] = log.t[k], f
+            rec["residual"][k], rec["threshold"][k] = e.residual, e.threshold
+            rec["dead_zone"][k], rec["w"][k] = e.dead_zone, e.w
+            rec["alarm"][k], rec["valid"][k] = e.alarm, e.valid
+            rec["gap"][k], rec["sensor_ok"][k] = e.gap, e.sensor_ok
+            done = k + 1
+            if progress is not None and done % 1000 == 0:
+                progress(done)
+    except KeyboardInterrupt:
+        completed = False
+    flags = ("alarm", "valid", "gap", "sensor_ok")
+    series = {k: a[:done].astype(bool) if k in flags else a[:done] for k, a in rec.items()}
+    return Diagnosis(series, _summary(obs, series, log, axis_names, completed), completed)
+
+
+def _summary(
+    obs: FaultObserver,
+    s: dict[str, np.ndarray],
+    log: LogData,
+    axis_names: list[str] | None,
+    completed: bool,
+) -> dict[str, Any]:
+    t = s["t"]
+    valid = s["valid"]
+    det = obs.detection_time
+    # how close the healthy part came to an alarm: the samples before it latched
+    ok = valid & np.isfinite(s["residual"]) & (t < det if det is not None else True)
+    ratio = s["residual"][ok] / np.maximum(s["threshold"][ok], 1e-300)
+    period = np.diff(t)
+    names = axis_names or task_axes(obs.robot)
+    w = obs.state.w.tolist()
+    return {
+        "log": log.source,
+        "samples": len(t),
+        "completed": completed,
+        "duration": float(t[-1] - t[0]) if len(t) else 0.0,
+        "period_median": float(np.median(period)) if len(period) else None,
+        "period_max": float(period.max()) if len(period) else None,
+        "detected": obs.alarm,
+        "detection_time": obs.detection_time,
+        "isolated_axes": [n for n, x in zip(names, obs.state.isolated, strict=True) if x > 0],
+        "fault_estimate_final": dict(zip(names, w, strict=True)),
+        "residual_ratio_max_before_alarm": float(ratio.max()) if len(ratio) else None,
+        "invalid_samples": int(np.sum(~valid)),
+        "gaps": int(np.sum(s["gap"])),
+        "sensor_unhealthy_runs": _runs(~s["sensor_ok"]),
+        "sensor_ok_final": obs.sensor_ok,
+        "first_invalid_time": float(t[~valid][0]) if np.any(~valid) else None,
+        "first_gap_time": float(t[s["gap"]][0]) if np.any(s["gap"]) else None,
+        "max_gap": obs.cfg.stream.max_gap,
+    }
