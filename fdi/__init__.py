@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from .batch import simulate_batch, vary
     from .campaign_spec import CampaignSpec, load_campaign
     from .campaigns import CampaignResult, campaign
-    from .config import DiagnosisSetup, load_config, load_diagnosis_config, load_observer_config
+    from .config import load_config
     from .controller import ControlOutput, ImpedanceController, ImpedanceFilter
     from .detectability import minimum_detectable_bias
     from .diagnosis import Diagnosis, diagnose
@@ -25,6 +25,7 @@ if TYPE_CHECKING:
     from .logs import from_series, read_log, write_log
     from .metrics import Summary
     from .observer import Estimate, FaultObserver, Observer
+    from .observer_config import DiagnosisSetup, load_diagnosis_config, load_observer_config
     from .plant import Plant
     from .potentials import QuadraticPotential, SaturatingPotential
     from .records import (
@@ -47,8 +48,9 @@ _EXPORTS: dict[str, str] = {
     **dict.fromkeys(["simulate_batch", "vary"], "batch"),
     **dict.fromkeys(["CampaignSpec", "load_campaign"], "campaign_spec"),
     **dict.fromkeys(["CampaignResult", "campaign"], "campaigns"),
+    **dict.fromkeys(["load_config"], "config"),
     **dict.fromkeys(
-        ["DiagnosisSetup", "load_config", "load_diagnosis_config", "load_observer_config"], "config"
+        ["DiagnosisSetup", "load_diagnosis_config", "load_observer_config"], "observer_config"
     ),
     **dict.fromkeys(["Diagnosis", "diagnose"], "diagnosis"),
     **dict.fromkeys(["minimum_detectable_bias"], "detectability"),

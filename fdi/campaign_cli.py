@@ -13,6 +13,7 @@ from typing import Any
 from ._version import __version__
 from .cli import _console, _Parser, log
 from .errors import ConfigError, FdiError, ModelError
+from .run_folder import exit_code
 
 __all__ = ["main"]
 
@@ -92,9 +93,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as exc:  # e.g. --out holds another campaign
         log.error("fdi-campaign: error: %s", exc)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         log.warning("fdi-campaign: interrupted; finished chunks are kept in %s", out)
-        return 130
+        return exit_code(exc)
     except FdiError as exc:
         log.error("fdi-campaign: error: %s", exc)
         return 1
@@ -102,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(json.dumps({k: round(v, 3) for k, v in result.timings.items()}))
     if not result.complete:
         log.warning("fdi-campaign: not every chunk finished; run the same command to resume")
-        return 130 if result.interrupted else 1
+        return exit_code(KeyboardInterrupt()) if result.interrupted else 1
     print(f"results in {out}")
     return 0
 

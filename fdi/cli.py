@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +17,7 @@ from .logs import from_series, write_log
 from .records import Config
 from .results import write_csv, write_json, write_npz
 from .robot import Robot
+from .run_folder import FolderError, RunFolder, deferred_signals, exit_code
 from .series import column_names
 from .sim import ENGINES, SCENARIOS, RunResult, axis_names, simulate_all
 
@@ -124,6 +124,13 @@ HEADER = (
 def run(cfg: Config, args: argparse.Namespace) -> int:
     out = Path(args.out or cfg.output.dir or Path("runs") / cfg.name)
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
+    with RunFolder(out) as folder:  # checked and locked before anything is simulated
+        return _simulate_into(cfg, args, names, folder)
+
+
+def _simulate_into(
+    cfg: Config, args: argparse.Namespace, names: Sequence[str], folder: RunFolder
+) -> int:
     robot = cfg.robot.build()
     summary: dict[str, Any] = {
         "config": cfg.path,
@@ -131,51 +138,68 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
         "fdi_version": __version__,
         "ideal": bool(args.ideal),
         "overrides": list(args.set),
+        "completed": False,
+        "files": [],  # exactly the files of this run, summary.json aside
         "scenarios": {},
     }
     results: dict[str, RunResult] = {}
     joints = [robot.model.names[i] for i in range(1, robot.model.njoints)]
-    coords = _config_names(robot)
-    columns = column_names(coords, joints, axis_names(robot))
+    columns = column_names(_config_names(robot), joints, axis_names(robot))
     print(HEADER)
-    for r in simulate_all(cfg, names, ideal=args.ideal, robot=robot, engine=args.engine):
-        name = r.name
-        results[name] = r
-        write_npz(out / f"{name}.npz", r.series)
-        write_csv(out / f"{name}.csv", r.series, columns)
-        _write_log(out, name, robot, r, args.log)
-        summary["scenarios"][name] = r.summary.to_dict()
-        write_json(out / "summary.json", summary)
-        print(_row(r), flush=True)
-        if not r.completed:
-            log.warning("fdi-sim: interrupted during %r; kept what finished in %s", name, out)
-            return 130
-    if cfg.output.plots and not args.no_plots:
-        from .plots import save_figures  # matplotlib only when figures are wanted
+    try:
+        for r in simulate_all(cfg, names, ideal=args.ideal, robot=robot, engine=args.engine):
+            # a finished scenario is written whole: an interrupt waits until it is
+            with deferred_signals():
+                name = r.name
+                results[name] = r
+                files = [
+                    write_npz(folder.path(f"{name}.npz"), r.series),
+                    write_csv(folder.path(f"{name}.csv"), r.series, columns),
+                    *_write_log(folder.path(""), name, robot, r, args.log),
+                ]
+                summary["files"] += [p.name for p in files]
+                summary["scenarios"][name] = r.summary.to_dict()
+                write_json(folder.path("summary.json"), summary)
+            print(_row(r), flush=True)
+            if not r.completed:
+                raise KeyboardInterrupt
+        if cfg.output.plots and not args.no_plots:
+            from .plots import save_figures  # matplotlib only when figures are wanted
 
-        save_figures(results, out)
-    print(f"results in {out}")
+            summary["files"] += [p.name for p in save_figures(results, folder.path(""))]
+        summary["completed"] = True
+        write_json(folder.path("summary.json"), summary)
+    except KeyboardInterrupt:
+        if summary["scenarios"]:
+            folder.publish()
+            done = ", ".join(summary["scenarios"])
+            log.warning(
+                "fdi-sim: interrupted; kept the finished scenarios (%s) in %s", done, folder.out
+            )
+        else:
+            log.warning(
+                "fdi-sim: interrupted before a scenario finished; %s is unchanged", folder.out
+            )
+        raise
+    folder.publish()
+    print(f"results in {folder.out}")
     return 0
 
 
 LOG_FORMATS = ("csv", "csv.gz", "parquet", "mcap", "sqlite3", "none")
 
 
-def _write_log(out: Path, name: str, robot: Robot, r: RunResult, fmt: str) -> None:
+def _write_log(out: Path, name: str, robot: Robot, r: RunResult, fmt: str) -> list[Path]:
     """The scenario as a robot would log it; replayed by fdi-diagnose it gives the same
     estimate and alarms."""
     if fmt == "none":
-        return
+        return []
     data = from_series(robot, r.series, name)
     if fmt in ("mcap", "sqlite3"):
         from .rosbag import write_bag  # rosbags only for bags
 
-        bag = out / f"{name}.bag"
-        if bag.exists():
-            shutil.rmtree(bag)
-        write_bag(bag, robot, data, storage=fmt)
-    else:
-        write_log(out / f"{name}.log.{fmt}", robot, data)
+        return [write_bag(out / f"{name}.bag", robot, data, storage=fmt)]
+    return [write_log(out / f"{name}.log.{fmt}", robot, data)]
 
 
 def _config_names(robot: Robot) -> list[str]:
@@ -196,14 +220,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         cfg = load_config(args.robot, args.set)
-    except (ConfigError, ModelError) as exc:
+        return run(cfg, args)
+    except (ConfigError, ModelError, FolderError) as exc:
         log.error("fdi-sim: error: %s", exc)
         return 2
-    try:
-        return run(cfg, args)
-    except KeyboardInterrupt:
-        log.warning("fdi-sim: interrupted; finished scenarios are kept")
-        return 130
+    except KeyboardInterrupt as exc:
+        return exit_code(exc)
     except FdiError as exc:
         log.error("fdi-sim: error: %s", exc)
         return 1

@@ -9,21 +9,20 @@ builds the robot model once. Every section and key is documented in docs/config.
 
 from __future__ import annotations
 
-import copy
 import os
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
+from . import limits
 from .errors import ConfigError, DesignError, FdiError
 from .faults import FAULTS
-from .gains import design_gamma, design_lambda
+from .gains import design_gamma, design_lambda, implied_time_constants
 from .interaction import INTERACTIONS
 from .kinds import Dims
-from .log_schema import LogConfig
 from .potentials import POTENTIALS
 from .projection import PROJECTIONS
 from .records import (
@@ -41,29 +40,17 @@ from .records import (
 )
 from .robot import Robot, RobotSpec
 from .schema import REQUIRED, Section
-from .sensor import SensorConfig, SensorModel
+from .series import layout
 from .thresholds import THRESHOLDS
 from .trajectory import TRAJECTORIES
 from .yamlio import read_yaml, read_yaml_file
 
 __all__ = [
-    "DiagnosisSetup",
     "apply_override",
     "load_config",
-    "load_diagnosis_config",
-    "load_observer_config",
     "parse_config",
     "parse_observer",
 ]
-
-
-class DiagnosisSetup(NamedTuple):
-    """What ``fdi-diagnose`` reads from a config."""
-
-    robot: Robot
-    observer: ObserverConfig
-    sensor: SensorConfig
-    log: LogConfig
 
 
 def _dims(robot: Robot) -> Dims:
@@ -77,14 +64,21 @@ def _plant(sec: Section, n: int, m: int) -> PlantConfig:
         coulomb_positive=pos,
         coulomb_negative=c.vector("negative", n, pos.tolist(), nonneg=True),
         coulomb_velocity=c.number("velocity", 0.01, positive=True),
-        mass_scale=sec.number("mass_scale", 1.0, positive=True),
+        mass_scale=_mass_scale(sec),
         force_noise_std=sec.vector("force_noise_std", m, 0.0, nonneg=True),
         velocity_noise_std=sec.vector("velocity_noise_std", n, 0.0, nonneg=True),
         substeps=0 if sec.raw("substeps", 1) == "auto" else sec.integer("substeps", 1, minimum=1),
     )
+    limits.check_substeps(plant.substeps, sec.key("substeps"))
     c.done()
     sec.done()
     return plant
+
+
+def _mass_scale(sec: Section) -> float:
+    scale = sec.number("mass_scale", 1.0, positive=True)
+    limits.check_mass_scale(scale)
+    return scale
 
 
 def _controller(sec: Section, robot: Robot) -> ControllerConfig:
@@ -155,6 +149,11 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
     dims = _dims(robot)
     n, m = robot.nv, robot.m
     lam, gamma, design = _gains(sec, robot, q0, dt)
+    try:
+        implied = implied_time_constants(robot, q0, lam[n:], gamma)
+    except (np.linalg.LinAlgError, ValueError):
+        implied = None  # an unobservable posture: the design reports it where it matters
+    limits.check_gains(lam, implied, dt)
     unc = sec.section("uncertainty", required=False)
     uncertainty = Uncertainty(
         torque_bound=unc.vector("torque_bound", n, 0.0, nonneg=True),
@@ -209,6 +208,7 @@ def _simulation(sec: Section, init: Section, robot: Robot) -> SimulationConfig:
     horizon = sec.number("horizon", positive=True)
     if horizon < dt:
         raise ConfigError(f"{sec.key('horizon')}: got {horizon}, expected at least dt = {dt}")
+    limits.check_horizon(dt, horizon, layout(robot.nq, robot.nv, robot.m).columns)
     angles = init.vector("q", robot.nv, broadcast=False)
     cfg = SimulationConfig(
         dt=dt,
@@ -222,7 +222,8 @@ def _simulation(sec: Section, init: Section, robot: Robot) -> SimulationConfig:
     return cfg
 
 
-def _build(spec: RobotSpec) -> Robot:
+def build_robot(spec: RobotSpec) -> Robot:
+    """The arm of a robot section, its errors as config errors."""
     try:
         return spec.build()
     except FdiError as exc:
@@ -233,7 +234,7 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
     """Validate an already-parsed mapping (as from YAML) into a Config."""
     top = Section(data, "", base)
     spec = RobotSpec.parse(top.section("robot"))
-    robot = _build(spec)
+    robot = build_robot(spec)
     n, m = robot.nv, robot.m
     dims = _dims(robot)
     out = top.section("output", required=False)
@@ -300,66 +301,3 @@ def load_config(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> 
         apply_override(data, item)
     cfg = parse_config(data, name=p.stem, base=p.parent.resolve())
     return replace(cfg, path=str(p))
-
-
-# the top-level sections of a config: an observer-only one has the first four
-_OBSERVER_SECTIONS = ("robot", "observer", "sensor", "log")
-_EXPERIMENT_SECTIONS = (
-    "plant",
-    "controller",
-    "accommodation",
-    "interaction",
-    "trajectory",
-    "initial",
-    "fault",
-    "simulation",
-    "output",
-)
-
-
-def load_observer_config(
-    path: str | os.PathLike[str], overrides: Sequence[str] = ()
-) -> tuple[Robot, ObserverConfig]:
-    """An observer from a config's ``robot`` and ``observer`` sections alone (a config for
-    a real arm needs nothing about simulation). Designed gains are designed at
-    ``observer.posture`` (n angles), or, in a full experiment, at ``initial.q``; at the
-    period ``observer.period`` [s] (default: ``simulation.dt``, else 1 ms)."""
-    setup = load_diagnosis_config(path, overrides)
-    return setup.robot, setup.observer
-
-
-def load_diagnosis_config(
-    path: str | os.PathLike[str], overrides: Sequence[str] = ()
-) -> DiagnosisSetup:
-    """What diagnosing a log needs: the ``robot``, ``observer``, ``sensor`` and ``log``
-    sections (the last two optional). A full experiment config is accepted too (its
-    simulation sections are not read); any other top-level key is refused."""
-    p = Path(path)
-    data = copy.deepcopy(read_config(p))
-    for item in overrides:
-        apply_override(data, item)
-    unknown = sorted(set(data) - set(_OBSERVER_SECTIONS) - set(_EXPERIMENT_SECTIONS))
-    if unknown:
-        raise ConfigError(
-            f"{unknown[0]}: unknown section; an observer config has "
-            f"{', '.join(_OBSERVER_SECTIONS)} (an experiment config also "
-            f"{', '.join(_EXPERIMENT_SECTIONS)})"
-        )
-    top = Section(data, "", p.parent.resolve())
-    robot = _build(RobotSpec.parse(top.section("robot")))
-    obs = dict(top.raw("observer") or {})
-    posture = obs.pop("posture", (data.get("initial") or {}).get("q"))
-    period = obs.pop("period", (data.get("simulation") or {}).get("dt", 1.0e-3))
-    extra = Section({"posture": posture, "period": period}, "observer", top.base)
-    q0 = robot.neutral()
-    if posture is not None:
-        q0 = robot.integrate(robot.neutral(), extra.vector("posture", robot.nv, broadcast=False))
-    dt = extra.number("period", positive=True)
-    observer = parse_observer(Section(obs, "observer", top.base), robot, q0, dt)
-    sensor = SensorConfig.parse(top.section("sensor", required=False))
-    try:
-        SensorModel(robot, sensor)
-    except FdiError as exc:
-        raise ConfigError(str(exc)) from None
-    log = LogConfig.parse(top.section("log", required=False))
-    return DiagnosisSetup(robot, observer, sensor, log)

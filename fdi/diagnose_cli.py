@@ -12,11 +12,12 @@ from typing import Any
 
 from ._version import __version__
 from .cli import _console, _Parser
-from .config import load_diagnosis_config
 from .diagnosis import DIAGNOSIS_SERIES, diagnose
 from .errors import ConfigError, FdiError, LogError, ModelError
 from .logs import read_log
+from .observer_config import load_diagnosis_config
 from .results import write_csv, write_json, write_npz
+from .run_folder import FolderError, RunFolder, deferred_signals, exit_code
 from .sensor import SensorModel
 from .sim import axis_names
 
@@ -55,12 +56,17 @@ def _columns(names: list[str]) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    stem = Path(args.log).name.split(".")[0]
+    out = Path(args.out or Path("runs") / f"diagnosis_{stem}")
+    with RunFolder(out) as folder:  # checked and locked before the log is read
+        return _diagnose_into(args, folder)
+
+
+def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
     setup = load_diagnosis_config(args.config, args.set)
     robot = setup.robot
     model = SensorModel(robot, setup.sensor)
     data = read_log(args.log, robot, model.columns, setup.log)
-    stem = Path(args.log).name.split(".")[0]
-    out = Path(args.out or Path("runs") / f"diagnosis_{stem}")
     names = axis_names(robot)
     bar: Any = None
     if not args.no_progress and len(data.t) >= 20_000 and sys.stderr.isatty():
@@ -86,10 +92,12 @@ def run(args: argparse.Namespace) -> int:
         "fdi_version": __version__,
         "overrides": list(args.set),
         **d.summary,
+        "files": ["diagnosis.npz", "diagnosis.csv"],
     }
-    write_npz(out / "diagnosis.npz", d.series)
-    write_csv(out / "diagnosis.csv", d.series, _columns(names))
-    write_json(out / "summary.json", summary)
+    with deferred_signals():
+        write_npz(folder.path("diagnosis.npz"), d.series)
+        write_csv(folder.path("diagnosis.csv"), d.series, _columns(names))
+        write_json(folder.path("summary.json"), summary)
     s = d.summary
     det = "-" if s["detection_time"] is None else f"{s['detection_time']:.3f} s"
     w = ", ".join(f"{k} {v:.2f}" for k, v in s["fault_estimate_final"].items())
@@ -101,13 +109,22 @@ def run(args: argparse.Namespace) -> int:
         f"{s['invalid_samples']}, gaps {s['gaps']}, sensor ok: {health}"
     )
     if not d.completed:
-        log.warning("fdi-diagnose: interrupted; kept the %d samples done in %s", s["samples"], out)
-        return 130
+        folder.publish()
+        log.warning(
+            "fdi-diagnose: interrupted; kept the %d samples done in %s", s["samples"], folder.out
+        )
+        raise KeyboardInterrupt
     if not args.no_plots:
         from .diagnosis_plots import save_diagnosis
 
-        save_diagnosis(d, out, names)
-    print(f"results in {out}")
+        try:
+            summary["files"] += [p.name for p in save_diagnosis(d, folder.path(""), names)]
+        finally:  # the figures are extras: an interrupt among them keeps the diagnosis
+            write_json(folder.path("summary.json"), summary)
+            folder.publish()
+    else:
+        folder.publish()
+    print(f"results in {folder.out}")
     return 0
 
 
@@ -119,12 +136,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return run(args)
-    except (ConfigError, ModelError, LogError) as exc:
+    except (ConfigError, ModelError, LogError, FolderError) as exc:
         log.error("fdi-diagnose: error: %s", exc)
         return 2
-    except KeyboardInterrupt:
-        log.warning("fdi-diagnose: interrupted")
-        return 130
+    except KeyboardInterrupt as exc:
+        return exit_code(exc)
     except FdiError as exc:
         log.error("fdi-diagnose: error: %s", exc)
         return 1

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import gzip
 import io
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -37,7 +38,11 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
     opener = gzip.open if path.suffix == ".gz" else open
     with opener(path, "rt", encoding="utf-8", newline="") as f:  # type: ignore[operator]
         header = f.readline().strip().split(",")
-        data = np.loadtxt(f, delimiter=",", ndmin=2, dtype=float)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numpy warns on a file of no rows: said below
+            data = np.loadtxt(f, delimiter=",", ndmin=2, dtype=float)
+    if data.size == 0:
+        raise LogError(f"{path}: a header and no samples")
     if data.shape[1] != len(header):
         raise LogError(f"{path}: {data.shape[1]} values per row for {len(header)} columns")
     return {name.strip(): data[:, i] for i, name in enumerate(header)}

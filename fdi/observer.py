@@ -121,6 +121,11 @@ class FaultObserver:
                 f"observer gains: Lambda {cfg.Lambda.shape} and Gamma {cfg.Gamma.shape} do not "
                 f"fit n={n}, m={m}; expected ({2 * n},) and ({m}, {m})"
             )
+        for name, a in (("Lambda", cfg.Lambda), ("Gamma", cfg.Gamma)):
+            if not np.all(np.isfinite(a)):
+                raise FdiError(f"observer gains: {name} holds {a.tolist()}, expected finite")
+        if np.any(cfg.Lambda <= 0):
+            raise FdiError(f"observer gains: Lambda = {cfg.Lambda.tolist()}, expected > 0 [1/s]")
         self.robot, self.cfg = robot, cfg
         self.n, self.m, self.nq = n, m, robot.nq
         self.params = observer_params(cfg, n, m, robot.damping)
@@ -176,7 +181,7 @@ class FaultObserver:
         cls, path: str | os.PathLike[str], overrides: Sequence[str] = ()
     ) -> FaultObserver:
         """From a config's ``robot`` and ``observer`` sections (``load_observer_config``)."""
-        from .config import load_observer_config  # YAML only when a file is read
+        from .observer_config import load_observer_config  # YAML only when a file is read
 
         robot, cfg = load_observer_config(path, overrides)
         return cls(robot, cfg)

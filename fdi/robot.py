@@ -418,9 +418,14 @@ class RobotSpec:
     def parse(cls, sec: Section) -> RobotSpec:
         """The ``robot`` section of a config (relative paths resolved against its folder)."""
         source = sec.string("source")
-        assert source is not None
+        if not source:
+            raise ConfigError(
+                f"{sec.key('source')}: got {source!r}, expected a URDF path or an "
+                "example-robot-data name"
+            )
         if (source.endswith(".urdf") or "/" in source) and not os.path.isabs(source) and sec.base:
-            source = str((sec.base / source).resolve())
+            # normpath, not resolve: resolving follows symlinks, and a loop raises there
+            source = os.path.normpath(sec.base / source)
         locked = sec.strings("locked_joints") if sec.has("locked_joints") else None
         gravity = sec.vector("gravity", 3, [0.0, 0.0, -9.81], broadcast=False)
         viscous = sec.raw("viscous_friction", "urdf")

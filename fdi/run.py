@@ -7,15 +7,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import NamedTuple
 
 import numpy as np
 
 from .control_loop import LoopParams, LoopState
-from .plant import PlantParams, PlantWork
+from .plant import PlantParams, PlantWork, Stiffness
+from .records import Config
+from .robot import Robot
+from .series import Layout
 from .spatial import RigidBody, RigidBodyWork, Terms
 
-__all__ = ["NON_FINITE", "OK", "SINGULAR_MASS", "Run"]
+__all__ = ["NON_FINITE", "OK", "SINGULAR_MASS", "Run", "RunSetup"]
 
 # Run.status: [next sample, outcome, time of the failure [s], |tau| max at it]
 OK, NON_FINITE, SINGULAR_MASS = 0, 1, 2
@@ -46,3 +50,19 @@ class Run(NamedTuple):
     fault_noise: np.ndarray  # (steps or 0, m)
     rec: np.ndarray  # (steps or 0, columns)
     status: np.ndarray  # (4,)
+
+
+@dataclasses.dataclass
+class RunSetup:
+    """One run, ready to advance: its arrays and what the engines need besides them."""
+
+    cfg: Config
+    scenario: str
+    engine: str
+    robot: Robot  # the nominal arm
+    plant_robot: Robot  # the true arm
+    run: Run
+    layout: Layout
+    stiffness: Stiffness  # the plant's stiffest joint at the start
+    too_few_substeps: bool  # the config's substeps are below what that joint needs
+    wall: float = 0.0

@@ -23,16 +23,18 @@ from .clock import control_rate
 from .control_loop import LoopParams, LoopState
 from .controller import controller_params, new_controller_state
 from .engine import advance
-from .errors import FdiError, SimulationError
+from .errors import ConfigError, FdiError, SimulationError
 from .faults import Bias
+from .limits import MAX_SUBSTEPS, onset_warning
 from .metrics import Summary, metrics_params, new_accumulator
 from .observer_state import DET_TIME, new_observer_state, observer_params
-from .plant import Plant, Stiffness, new_plant_work, plant_params, stiffness
+from .plant import Plant, new_plant_work, plant_params, stiffness
 from .records import Config, ObserverConfig, Uncertainty
 from .reference import advance_reference
 from .rigid_body import new_terms, new_work
 from .robot import Robot
-from .run import NON_FINITE, OK, Run
+from .run import OK, Run, RunSetup
+from .run_checks import failure, warn_substeps
 
 __all__ = [
     "ENGINES",
@@ -72,22 +74,6 @@ class RunResult:
     completed: bool = True
     passive: list[ObserverOutcome] = dataclasses.field(default_factory=list)
     error: str | None = None  # why the run stopped early (batches report, not raise)
-
-
-@dataclasses.dataclass
-class RunSetup:
-    """One run, ready to advance: its arrays and what the engines need besides them."""
-
-    cfg: Config
-    scenario: str
-    engine: str
-    robot: Robot  # the nominal arm
-    plant_robot: Robot  # the true arm
-    run: Run
-    layout: series.Layout
-    stiffness: Stiffness  # the plant's stiffest joint at the start
-    too_few_substeps: bool  # the config's substeps are below what that joint needs
-    wall: float = 0.0
 
 
 def _normals(seed: int, stream: int, steps: int, size: int, needed: bool) -> np.ndarray:
@@ -217,6 +203,12 @@ def build_run(
     compiled = engine == "compiled"
     rb, rbp = robot.compiled, plant_robot.compiled
     stiff = stiffness(plant_robot, cfg.plant, q0, dt)
+    if cfg.plant.substeps == 0 and stiff.substeps > MAX_SUBSTEPS:
+        raise ConfigError(
+            f"plant.substeps: auto needs {stiff.substeps} RK4 substeps per period for the stiff "
+            f"joint {stiff.joint} ({stiff.rate:.0f} 1/s), more than {MAX_SUBSTEPS}: lock the "
+            "joint, or shorten dt"
+        )
     too_few = 0 < cfg.plant.substeps < stiff.substeps and not ideal
     run = Run(
         rb=rb,  # type: ignore[arg-type]
@@ -245,24 +237,6 @@ def build_run(
     return RunSetup(cfg, scenario, engine, robot, plant_robot, run, lay, stiff, too_few)
 
 
-def warn_substeps(setups: Sequence[RunSetup]) -> None:
-    """One line for the runs whose plant is integrated with too few RK4 substeps."""
-    few = [s for s in setups if s.too_few_substeps]
-    if not few:
-        return
-    worst = max(few, key=lambda s: s.stiffness.substeps)
-    what = f"{len(few)} of {len(setups)} runs" if len(setups) > 1 else worst.cfg.name
-    log.warning(
-        "fdi: %s: joint %s is stiff (%.0f 1/s): %d RK4 substeps per period are too few, it "
-        "needs %d; results depend on the step (set plant.substeps: auto)",
-        what,
-        worst.stiffness.joint,
-        worst.stiffness.rate,
-        worst.cfg.plant.substeps,
-        worst.stiffness.substeps,
-    )
-
-
 def execute(setup: RunSetup) -> bool:
     """Advance the run to its end; False when a KeyboardInterrupt stopped it (what was done
     is kept). A non-finite state raises SimulationError."""
@@ -287,18 +261,6 @@ def execute(setup: RunSetup) -> bool:
     if message is not None:
         raise SimulationError(message)
     return True
-
-
-def failure(setup: RunSetup) -> str | None:
-    """Why the run stopped early, or None if it did not fail."""
-    R = setup.run
-    if R.status[1] == OK:
-        return None
-    what = "became non-finite" if R.status[1] == NON_FINITE else "gave a singular mass matrix"
-    return (
-        f"{setup.scenario}: the state {what} at t = {R.status[2]:.4f} s "
-        f"(|tau| max {R.status[3]:.3g} N m); lower the gains or dt"
-    )
 
 
 def result(setup: RunSetup, completed: bool) -> RunResult:
@@ -370,6 +332,9 @@ def simulate_all(
     """Run several scenarios, yielding each result as it finishes, in the order given; an
     interrupted one is yielded (``completed=False``) and ends the sequence."""
     robot = robot or cfg.robot.build()
+    late = onset_warning(float(cfg.fault.onset), cfg.simulation.horizon)
+    if late and any(s != "healthy" for s in scenarios):
+        log.warning("fdi: %s: %s", cfg.name, late)
     for name in scenarios:
         r = simulate(cfg, name, ideal=ideal, robot=robot, engine=engine)
         yield r

@@ -37,8 +37,16 @@ def _captured_stderr() -> Iterator[list[str]]:
 
 
 def build_urdf(path: Path) -> pin.Model:
-    if not path.is_file():
-        raise ModelError(f"URDF file not found: {str(path)!r}")
+    try:
+        if path.is_dir():
+            raise ModelError(f"URDF {str(path)!r} is a folder, expected a URDF file")
+        if not path.is_file():
+            why = " (a broken symlink or a symlink loop)" if path.is_symlink() else ""
+            raise ModelError(f"URDF file not found: {str(path)!r}{why}")
+        with open(path, "rb"):  # readable: Pinocchio's own error would not say so
+            pass
+    except OSError as exc:
+        raise ModelError(f"URDF {str(path)!r} cannot be read: {exc.strerror or exc}") from None
     try:
         with _captured_stderr() as err:
             model = pin.buildModelFromUrdf(str(path))

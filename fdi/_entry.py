@@ -1,0 +1,37 @@
+"""The console scripts. Each installs the signal handling before anything heavy is
+imported, so that Ctrl-C or SIGTERM at any moment, even while fdi, Pinocchio and numba
+load, ends with one line and exit 130 (SIGINT) or 143 (SIGTERM), never a traceback."""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+__all__ = ["campaign", "diagnose", "robots", "sim"]
+
+
+def _run(prog: str, module: str, func: str) -> int:
+    from .run_folder import exit_code, terminate_as_interrupt
+
+    terminate_as_interrupt()
+    try:
+        return int(getattr(importlib.import_module(module, "fdi"), func)())
+    except KeyboardInterrupt as exc:
+        sys.stderr.write(f"{prog}: interrupted\n")
+        return exit_code(exc)
+
+
+def sim() -> int:
+    return _run("fdi-sim", ".cli", "main")
+
+
+def robots() -> int:
+    return _run("fdi-robots", ".cli", "robots_main")
+
+
+def campaign() -> int:
+    return _run("fdi-campaign", ".campaign_cli", "main")
+
+
+def diagnose() -> int:
+    return _run("fdi-diagnose", ".diagnose_cli", "main")
