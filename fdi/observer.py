@@ -149,7 +149,9 @@ class FaultObserver:
             self._terms = rigid_body.new_terms(self.n, self.m)
             self._step = entry_point(stream_step, *self._step_args(0.0, 0.0, False))
 
-    def _step_args(self, t: float, dt: float, have_input: bool) -> tuple[object, ...]:
+    def _step_args(
+        self, t: float, dt: float, have_input: bool, resync: bool = False
+    ) -> tuple[object, ...]:
         return (
             self.params,
             self.state,
@@ -165,6 +167,7 @@ class FaultObserver:
             self._q_prev,
             self._dq,
             have_input,
+            resync,
         )
 
     def _clear_stream(self) -> None:
@@ -328,13 +331,11 @@ class FaultObserver:
         self._t_seen = t
         dt = t - self._t_prev if self._has_prev else 0.0
         self._gap = self._has_prev and dt > self._max_gap
-        if self._gap:
-            resync_observer_state(self.state)
         have_input = self._has_prev and tau is not None and not self._gap
         if self._step is not None and terms is None:
-            status = self._step(*self._step_args(t, dt, have_input))
+            status = self._step(*self._step_args(t, dt, have_input, self._gap))
         else:
-            status = self._python_step(t, dt, have_input, terms)
+            status = self._python_step(t, dt, have_input, self._gap, terms)
         if status == NOT_PD:
             raise FdiError("update: the mass matrix is not positive definite at this state")
         self._valid = status != NOT_FINITE
@@ -349,12 +350,16 @@ class FaultObserver:
         self._has_prev = True
         return True
 
-    def _python_step(self, t: float, dt: float, have_input: bool, terms: Terms | None) -> int:
+    def _python_step(
+        self, t: float, dt: float, have_input: bool, resync: bool, terms: Terms | None
+    ) -> int:
         """``stream_step`` for an arm the compiled kernels do not support, or when the
         caller brings the model terms."""
         arrays = (self._q, self._v, self._f) + ((self._tau,) if have_input else ())
         if not all(bool(np.all(np.isfinite(a))) for a in arrays):
             return NOT_FINITE
+        if resync:
+            resync_observer_state(self.state)
         if terms is None:
             terms = self.robot.terms(self._q, self._v)
         if have_input:

@@ -8,6 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._jit import kernel
 from .records import ObserverConfig
 
 __all__ = [
@@ -169,11 +170,18 @@ def reset_observer_state(s: ObserverState) -> None:
     s.scal[DT_COEF] = np.nan
 
 
+@kernel
 def resync_observer_state(s: ObserverState) -> None:
-    """After a gap in the samples: restart the estimation error and its thresholds from the
-    next sample (as at the start), keeping the estimate w, the alarm and the isolation."""
-    for a in (s.e, s.eps_dz, s.eps_det, s.direct, s.acc_prev):
-        a[...] = 0.0
+    """After a gap in the samples: restart the estimation error and its thresholds from
+    this sample (as at the start), keeping the estimate w, the alarm and the isolation.
+    Compiled, so that the streaming step does it only once the sample proved valid."""
+    for i in range(s.e.shape[0]):
+        s.e[i] = 0.0
+        s.eps_dz[i] = 0.0
+        s.eps_det[i] = 0.0
+        s.direct[i] = 0.0
+    for i in range(s.acc_prev.shape[0]):
+        s.acc_prev[i] = 0.0
     s.scal[HAS_PREV] = 0.0
     s.scal[HAS_ACC] = 0.0
     s.scal[OVER] = 0.0

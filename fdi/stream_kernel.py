@@ -13,7 +13,7 @@ import numpy as np
 
 from ._jit import kernel
 from .observer_kernel import observer_step
-from .observer_state import ObserverParams, ObserverState
+from .observer_state import ObserverParams, ObserverState, resync_observer_state
 from .rigid_body import RigidBody, RigidBodyWork, Terms, difference, terms
 
 __all__ = ["NOT_FINITE", "NOT_PD", "OK", "stream_step"]
@@ -45,15 +45,20 @@ def stream_step(
     q_prev: np.ndarray,
     dq: np.ndarray,
     have_input: bool,
+    resync: bool,
 ) -> int:
     """The sample at time t [s], dt [s] after the previous one; q_prev (nq,) is the previous
-    sample's configuration, replaced by q on success. Returns OK; NOT_FINITE when a value of
-    the sample (q, v, f, and tau when have_input) is NaN or inf, and NOT_PD when the model's
-    mass matrix is not positive definite at q: both leave every state untouched."""
+    sample's configuration, replaced by q on success; resync: the period was a gap, so the
+    observer restarts from this sample (``resync_observer_state``). Returns OK; NOT_FINITE
+    when a value of the sample (q, v, f, and tau when have_input) is NaN or inf, and NOT_PD
+    when the model's mass matrix is not positive definite at q: both leave every state
+    untouched."""
     if not (_finite(q) and _finite(v) and _finite(f)) or (have_input and not _finite(tau)):
         return NOT_FINITE
     if not terms(rb, W, q, v, T, False):
         return NOT_PD
+    if resync:
+        resync_observer_state(S)
     if have_input:
         difference(rb, q_prev, q, dq)
     observer_step(P, S, T, t, dt, dq, v, tau, f, have_input)

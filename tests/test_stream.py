@@ -190,3 +190,20 @@ def test_state_round_trips_through_a_file(run, tmp_path):
         stranger.load_state(path)
     with pytest.raises(fdi.FdiError, match=r"^load_state: cannot read "):
         stranger.load_state(tmp_path / "missing.npz")
+
+
+def test_an_invalid_sample_after_a_gap_leaves_the_state_as_it_was(run):
+    # the gap is acted on by the first valid sample after it, not by an invalid one
+    cfg, robot, log, _ = run
+    k0, k1 = 1500, 1530
+    obs = fdi.FaultObserver(robot, cfg.observer)
+    _feed(obs, log, range(k0))
+    saved = obs.state_dict()
+    nan = np.full(2, np.nan)
+    e = obs.update(log.t[k1] - 1e-4, log.q[k1], log.v[k1], log.tau[k0 - 1], nan)
+    assert not e.valid and not e.gap
+    now = obs.state_dict()
+    assert all(np.array_equal(now[k], saved[k], equal_nan=True) for k in saved if k != "stream")
+    e = obs.update(log.t[k1], log.q[k1], log.v[k1], log.tau[k1 - 1], log.wrench[k1])
+    assert e.valid and e.gap and e.residual == 0.0
+    np.testing.assert_array_equal(e.w, saved["state.w"])
