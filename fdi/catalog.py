@@ -15,6 +15,8 @@ import numpy as np
 import yourdfpy
 
 from .errors import ModelError
+from .plant import Stiffness, stiffness
+from .records import PlantConfig
 from .robot import default_ee_frame, load_robot
 from .robot_data import ARMS, ArmEntry, arm_entry, robot_data_dir
 
@@ -24,7 +26,9 @@ __all__ = ["ArmReport", "JointInfo", "arm_report", "list_arms"]
 @dataclass(frozen=True)
 class JointInfo:
     """A moving joint as the URDF writes it. Limits in rad or m; effort in N m or N;
-    velocity in rad/s or m/s; damping in N m s/rad. None where the URDF gives none."""
+    velocity in rad/s or m/s; damping in N m s/rad. None where the URDF gives none.
+    index: its place in the joint vector (v) of the model, None when it is locked;
+    urdf_index: its place among the URDF's moving joints, in file order."""
 
     name: str
     type: str
@@ -33,6 +37,8 @@ class JointInfo:
     effort: float | None
     velocity: float | None
     damping: float | None
+    index: int | None = None
+    urdf_index: int = 0
 
 
 @dataclass(frozen=True)
@@ -49,6 +55,8 @@ class ArmReport:
     body_frames: tuple[str, ...]
     suggested_ee_frame: str
     problems: tuple[str, ...]
+    stiffness: Stiffness | None = None  # the stiffest joint at neutral, 1 kHz (arm_report)
+    coulomb: float = 0.01  # the Coulomb friction the stiffness check declared, of effort
 
 
 def _float(x: object) -> float | None:
@@ -100,8 +108,10 @@ def _resolve(source: str | os.PathLike[str]) -> tuple[str, Path, tuple[str, ...]
     return text, robot_data_dir() / entry.urdf, entry.locked_joints
 
 
-def arm_report(source: str | os.PathLike[str]) -> ArmReport:
-    """Inspect an example-robot-data arm by name, or any URDF by path."""
+def arm_report(source: str | os.PathLike[str], coulomb: float = 0.01) -> ArmReport:
+    """Inspect an example-robot-data arm by name, or any URDF by path. coulomb: the
+    Coulomb friction the stiffness check declares, as a fraction of each joint's effort
+    limit (0.01: what the shipped configs declare), regularised over 0.01 rad/s."""
     name, path, locked = _resolve(source)
     try:
         urdf = yourdfpy.URDF.load(
@@ -109,22 +119,46 @@ def arm_report(source: str | os.PathLike[str]) -> ArmReport:
         )
     except Exception as exc:  # yourdfpy raises lxml and its own errors
         raise ModelError(f"malformed URDF {str(path)!r}: {exc}") from None
-    joints = tuple(
-        JointInfo(
-            j.name,
-            j.type,
-            _float(j.limit.lower) if j.limit else None,
-            _float(j.limit.upper) if j.limit else None,
-            _float(j.limit.effort) if j.limit else None,
-            _float(j.limit.velocity) if j.limit else None,
-            _float(j.dynamics.damping) if j.dynamics else None,
-        )
-        for j in urdf.robot.joints
-        if j.type != "fixed"
-    )
     entry = ARMS.get(name) if not str(source).endswith(".urdf") else None
     # a task of 1 axis is always possible: it builds the model without assuming a size
     robot = load_robot(path if entry is None else name, task="x", locked_joints=locked)
+    model = robot.model
+    moving = [j for j in urdf.robot.joints if j.type != "fixed"]
+    # the joint vector's order, which per-joint config values follow (the URDF's file order
+    # may differ: Pinocchio orders joints depth first from the root); locked joints last
+    place = {model.names[i]: model.joints[i].idx_v for i in range(1, model.njoints)}
+    joints = tuple(
+        sorted(
+            (
+                JointInfo(
+                    j.name,
+                    j.type,
+                    _float(j.limit.lower) if j.limit else None,
+                    _float(j.limit.upper) if j.limit else None,
+                    _float(j.limit.effort) if j.limit else None,
+                    _float(j.limit.velocity) if j.limit else None,
+                    _float(j.dynamics.damping) if j.dynamics else None,
+                    place.get(j.name),
+                    k,
+                )
+                for k, j in enumerate(moving)
+            ),
+            key=lambda j: (j.index is None, j.index if j.index is not None else j.urdf_index),
+        )
+    )
+    z = np.zeros(robot.nv)
+    effort = np.nan_to_num(np.asarray(model.effortLimit, dtype=float), posinf=0.0)
+    fc = coulomb * np.maximum(effort, 0.0)
+    plant = PlantConfig(
+        coulomb_positive=fc,
+        coulomb_negative=fc,
+        coulomb_velocity=0.01,
+        mass_scale=1.0,
+        force_noise_std=np.zeros(1),
+        velocity_noise_std=z,
+        substeps=1,
+    )
+    stiff = stiffness(robot, plant, robot.neutral(), 1.0e-3)
     bodies = tuple(f.name for f in robot.model.frames if f.type.name == "BODY")
     suggested = entry.ee_frame if entry else default_ee_frame(robot.model)
     return ArmReport(
@@ -137,6 +171,8 @@ def arm_report(source: str | os.PathLike[str]) -> ArmReport:
         bodies,
         suggested,
         tuple(_problems(urdf)),
+        stiff,
+        coulomb,
     )
 
 

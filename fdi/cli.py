@@ -18,6 +18,7 @@ from .records import Config
 from .results import write_csv, write_json, write_npz
 from .robot import Robot
 from .run_folder import FolderError, RunFolder, deferred_signals, exit_code
+from .run_warnings import run_warnings
 from .series import column_names
 from .sim import ENGINES, SCENARIOS, RunResult, axis_names, simulate_all
 
@@ -163,6 +164,9 @@ def _simulate_into(
             print(_row(r), flush=True)
             if not r.completed:
                 raise KeyboardInterrupt
+        summary["warnings"] = run_warnings(cfg, robot, results)
+        for line in summary["warnings"]:
+            log.warning("fdi-sim: warning: %s", line)
         if cfg.output.plots and not args.no_plots:
             from .plots import save_figures  # matplotlib only when figures are wanted
 
@@ -247,6 +251,14 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
         "frames, a suggested end-effector frame, and the problems found in the URDF.",
     )
     p.add_argument("arm", nargs="?", help="example-robot-data name or URDF path")
+    p.add_argument(
+        "--coulomb",
+        type=float,
+        default=0.01,
+        metavar="FRACTION",
+        help="the Coulomb friction the stiff-joint check declares, as a fraction of each "
+        "joint's effort limit (default 0.01, as the shipped configs declare)",
+    )
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:
@@ -257,21 +269,35 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
             print(f"{name:<16} {e.ee_frame:<24} {', '.join(e.locked_joints) or '-':<40} {e.urdf}")
         return 0
     try:
-        rep = arm_report(args.arm)
+        rep = arm_report(args.arm, coulomb=args.coulomb)
     except ModelError as exc:
         log.error("fdi-robots: error: %s", exc)
         return 2
     print(f"{rep.name}: {rep.urdf}")
     print(f"nq = {rep.nq}, nv = {rep.nv} (locked: {', '.join(rep.locked_joints) or 'none'})")
     print(f"suggested ee_frame: {rep.suggested_ee_frame}")
+    reordered = any(j.index is not None and j.index != j.urdf_index for j in rep.joints)
     print(
-        f"\n{'joint':<28} {'type':<11} {'lower':>9} {'upper':>9} {'effort':>8} "
-        f"{'velocity':>9} {'damping':>8}"
+        "\njoints in the order of the joint vector (per-joint config values follow it)"
+        + ("; the URDF lists them in another order (its column 'urdf #')" if reordered else "")
+    )
+    print(
+        f"{'v':>3} {'joint':<28} {'type':<11} {'lower':>9} {'upper':>9} {'effort':>8} "
+        f"{'velocity':>9} {'damping':>8}" + (f" {'urdf #':>6}" if reordered else "")
     )
     for j in rep.joints:
         print(
-            f"{j.name:<28} {j.type:<11} {_fmt(j.lower):>9} {_fmt(j.upper):>9} "
-            f"{_fmt(j.effort):>8} {_fmt(j.velocity):>9} {_fmt(j.damping):>8}"
+            f"{'-' if j.index is None else j.index:>3} {j.name:<28} {j.type:<11} "
+            f"{_fmt(j.lower):>9} {_fmt(j.upper):>9} {_fmt(j.effort):>8} {_fmt(j.velocity):>9} "
+            f"{_fmt(j.damping):>8}" + (f" {j.urdf_index:>6}" if reordered else "")
+        )
+    if rep.stiffness is not None:
+        s = rep.stiffness
+        print(
+            f"\nstiffest joint at the neutral posture (URDF damping, Coulomb friction "
+            f"{100 * rep.coulomb:g} % of each effort limit over 0.01 rad/s): {s.joint}, "
+            f"{s.rate:.0f} 1/s: {s.substeps} RK4 substeps per 1 ms period"
+            + ("" if s.substeps == 1 else " (plant.substeps: auto picks them)")
         )
     print("\nbody frames: " + ", ".join(rep.body_frames))
     print("\nproblems: " + ("none" if not rep.problems else ""))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import fdi
@@ -65,3 +66,50 @@ def test_show_prints_limits_and_frames(capsys):
     out = capsys.readouterr().out
     assert "nq = 6, nv = 6" in out and "shoulder_pan_joint" in out and "tool0" in out
     assert fdi.load_robot("ur5").ee_frame == "tool0"
+
+
+def _reversed_urdf(tmp_path):
+    """The paper's arm with its two joints written in the opposite order in the file."""
+    text = URDF.read_text()
+    j1 = text[text.index('  <joint name="joint1"') : text.index("</joint>") + len("</joint>")]
+    start2 = text.index('  <joint name="joint2"')
+    j2 = text[start2 : text.index("</joint>", start2) + len("</joint>")]
+    path = tmp_path / "reversed.urdf"
+    path.write_text(text.replace(j2, "@J2@").replace(j1, j2).replace("@J2@", j1))
+    return path
+
+
+def test_joints_are_shown_in_joint_vector_order_with_the_urdf_order(tmp_path, capsys):
+    # per-joint config values follow the joint vector: a table in file order would put
+    # them backwards on an arm whose URDF lists its joints tip first (SO-101's does)
+    path = _reversed_urdf(tmp_path)
+    rep = arm_report(path)
+    assert [(j.name, j.index, j.urdf_index) for j in rep.joints] == [
+        ("joint1", 0, 1),
+        ("joint2", 1, 0),
+    ]
+    assert [fdi.load_robot(path, task="xy").model.names[i] for i in (1, 2)] == ["joint1", "joint2"]
+    assert cli.robots_main([str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "the URDF lists them in another order (its column 'urdf #')" in out
+    rows = [
+        line.split() for line in out.splitlines() if line.split()[1:2] in (["joint1"], ["joint2"])
+    ]
+    assert [(r[0], r[1], r[-1]) for r in rows] == [("0", "joint1", "1"), ("1", "joint2", "0")]
+
+
+def test_the_stiff_joint_check_matches_the_plants(capsys):
+    # Kinova's wrist with 1 % Coulomb friction: the substeps fdi-sim's plant.substeps: auto
+    # would take at the neutral posture
+    from fdi.plant import stiffness
+    from fdi.records import PlantConfig
+
+    rep = arm_report("kinova")
+    robot = fdi.load_robot("kinova", task="x")
+    fc = 0.01 * robot.model.effortLimit
+    z = np.zeros(robot.nv)
+    cfg = PlantConfig(fc, fc, 0.01, 1.0, np.zeros(1), z, 0)
+    assert rep.stiffness == stiffness(robot, cfg, robot.neutral(), 1.0e-3)
+    assert rep.stiffness.substeps > 10 and rep.stiffness.joint.endswith("joint_6")
+    assert cli.robots_main(["kinova"]) == 0
+    assert f"{rep.stiffness.substeps} RK4 substeps per 1 ms period" in capsys.readouterr().out
