@@ -37,7 +37,8 @@ if TYPE_CHECKING:
         SimulationConfig,
         StreamPolicy,
     )
-    from .robot import Robot, RobotSpec, Terms, load_robot
+    from .robot import Robot, Terms
+    from .robot_spec import RobotSpec, load_robot
     from .rosbag import write_bag
     from .sensor import SensorConfig, SensorModel
     from .sim import ENGINES, SCENARIOS, RunResult, simulate, simulate_all
@@ -81,7 +82,8 @@ _EXPORTS: dict[str, str] = {
         ],
         "records",
     ),
-    **dict.fromkeys(["Robot", "RobotSpec", "Terms", "load_robot"], "robot"),
+    **dict.fromkeys(["Robot", "Terms"], "robot"),
+    **dict.fromkeys(["RobotSpec", "load_robot"], "robot_spec"),
     **dict.fromkeys(["write_bag"], "rosbag"),
     **dict.fromkeys(["SensorConfig", "SensorModel"], "sensor"),
     **dict.fromkeys(["ENGINES", "SCENARIOS", "RunResult", "simulate", "simulate_all"], "sim"),

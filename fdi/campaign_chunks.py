@@ -24,7 +24,7 @@ from .config import set_key
 from .detectability import minimum_detectable_bias
 from .errors import FdiError
 from .records import Config
-from .robot import RobotSpec
+from .robot_spec import RobotSpec
 from .sim import RunResult, axis_names
 
 __all__ = ["detect_chunk", "error_text", "run_chunk"]

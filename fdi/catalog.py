@@ -17,8 +17,9 @@ import yourdfpy
 from .errors import ModelError
 from .plant import Stiffness, stiffness
 from .records import PlantConfig
-from .robot import default_ee_frame, load_robot
+from .robot import default_ee_frame
 from .robot_data import ARMS, ArmEntry, arm_entry, robot_data_dir
+from .robot_spec import load_robot
 
 __all__ = ["ArmReport", "JointInfo", "arm_report", "list_arms"]
 

@@ -153,12 +153,10 @@ def _simulate_into(
             with deferred_signals():
                 name = r.name
                 results[name] = r
-                files = [
-                    write_npz(folder.path(f"{name}.npz"), r.series),
-                    write_csv(folder.path(f"{name}.csv"), r.series, columns),
-                    *_write_log(folder.path(""), name, robot, r, args.log),
-                ]
-                summary["files"] += [p.name for p in files]
+                write_npz(folder.path(f"{name}.npz"), r.series)
+                write_csv(folder.path(f"{name}.csv"), r.series, columns)
+                _write_log(folder.path(""), name, robot, r, args.log)
+                summary["files"] = folder.files()
                 summary["scenarios"][name] = r.summary.to_dict()
                 write_json(folder.path("summary.json"), summary)
             print(_row(r), flush=True)
@@ -170,11 +168,15 @@ def _simulate_into(
         if cfg.output.plots and not args.no_plots:
             from .plots import save_figures  # matplotlib only when figures are wanted
 
-            summary["files"] += [p.name for p in save_figures(results, folder.path(""))]
+            save_figures(results, folder.path(""))
         summary["completed"] = True
+        summary["files"] = folder.files()
         write_json(folder.path("summary.json"), summary)
     except KeyboardInterrupt:
         if summary["scenarios"]:
+            with deferred_signals():  # the manifest says what is there: figures done too
+                summary["files"] = folder.files()
+                write_json(folder.path("summary.json"), summary)
             folder.publish()
             done = ", ".join(summary["scenarios"])
             log.warning(
@@ -193,17 +195,18 @@ def _simulate_into(
 LOG_FORMATS = ("csv", "csv.gz", "parquet", "mcap", "sqlite3", "none")
 
 
-def _write_log(out: Path, name: str, robot: Robot, r: RunResult, fmt: str) -> list[Path]:
+def _write_log(out: Path, name: str, robot: Robot, r: RunResult, fmt: str) -> None:
     """The scenario as a robot would log it; replayed by fdi-diagnose it gives the same
     estimate and alarms."""
     if fmt == "none":
-        return []
+        return
     data = from_series(robot, r.series, name)
     if fmt in ("mcap", "sqlite3"):
         from .rosbag import write_bag  # rosbags only for bags
 
-        return [write_bag(out / f"{name}.bag", robot, data, storage=fmt)]
-    return [write_log(out / f"{name}.log.{fmt}", robot, data)]
+        write_bag(out / f"{name}.bag", robot, data, storage=fmt)
+    else:
+        write_log(out / f"{name}.log.{fmt}", robot, data)
 
 
 def _config_names(robot: Robot) -> list[str]:

@@ -38,7 +38,8 @@ from .records import (
     StreamPolicy,
     Uncertainty,
 )
-from .robot import Robot, RobotSpec
+from .robot import Robot
+from .robot_spec import RobotSpec
 from .schema import REQUIRED, Section
 from .series import layout
 from .thresholds import THRESHOLDS

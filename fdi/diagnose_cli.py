@@ -92,11 +92,11 @@ def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
         "fdi_version": __version__,
         "overrides": list(args.set),
         **d.summary,
-        "files": ["diagnosis.npz", "diagnosis.csv"],
     }
     with deferred_signals():
         write_npz(folder.path("diagnosis.npz"), d.series)
         write_csv(folder.path("diagnosis.csv"), d.series, _columns(names))
+        summary["files"] = folder.files()
         write_json(folder.path("summary.json"), summary)
     s = d.summary
     det = "-" if s["detection_time"] is None else f"{s['detection_time']:.3f} s"
@@ -118,9 +118,11 @@ def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
         from .diagnosis_plots import save_diagnosis
 
         try:
-            summary["files"] += [p.name for p in save_diagnosis(d, folder.path(""), names)]
+            save_diagnosis(d, folder.path(""), names)
         finally:  # the figures are extras: an interrupt among them keeps the diagnosis
-            write_json(folder.path("summary.json"), summary)
+            with deferred_signals():
+                summary["files"] = folder.files()
+                write_json(folder.path("summary.json"), summary)
             folder.publish()
     else:
         folder.publish()

@@ -15,7 +15,8 @@ from .config import apply_override, build_robot, parse_observer, read_config
 from .errors import ConfigError, FdiError
 from .log_schema import LogConfig
 from .records import ObserverConfig
-from .robot import Robot, RobotSpec
+from .robot import Robot
+from .robot_spec import RobotSpec
 from .schema import Section
 from .sensor import SensorConfig, SensorModel
 

@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from .interaction import Interaction
     from .potentials import Potential
     from .projection import Projection
-    from .robot import RobotSpec
+    from .robot_spec import RobotSpec
     from .thresholds import Threshold
     from .trajectory import Trajectory
 

@@ -3,32 +3,29 @@
 Everything is expressed in the world-aligned frame of the end effector
 (``pin.LOCAL_WORLD_ALIGNED``): the origin moves with the end effector, the axes stay those
 of the world. The rows kept are those named by the task string (``"xy"``, ``"xyz"``, ...).
+How an arm is found and built (a URDF, an example-robot-data name, a config) is
+``fdi.robot_spec``.
 Conventions are in docs/model.md.
 """
 
 from __future__ import annotations
 
 import functools
-import os
 import re
 from collections.abc import Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from . import rigid_body
-from ._record import record
-from .errors import ConfigError, FdiError, ModelError
+from .errors import ModelError
 from .rigid_body import RigidBody, Terms
-from .robot_data import arm_entry, robot_data_dir
-from .urdf import build_urdf, check_physical, lock_joints
 
 if TYPE_CHECKING:
-    from .schema import Section
+    pass
 
-__all__ = ["Robot", "RobotSpec", "Terms", "default_ee_frame", "load_robot", "parse_task"]
+__all__ = ["Robot", "Terms", "default_ee_frame", "parse_task"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _LINEAR = {"x": 0, "y": 1, "z": 2}
@@ -312,157 +309,3 @@ def _c(a: Any) -> np.ndarray:
 def default_ee_frame(model: pin.Model) -> str:
     """The suggested end effector of a URDF: its last body frame (the tip of the chain)."""
     return [f.name for f in model.frames if f.type == pin.FrameType.BODY][-1]
-
-
-@functools.lru_cache(maxsize=64)
-def _model(
-    source: str, locked_joints: tuple[str, ...] | None, gravity: tuple[float, ...] | None
-) -> tuple[pin.Model, str, str | None]:
-    """The Pinocchio model of an arm (locked, gravity set, checked), its name and the arm
-    table's end-effector frame; cached: campaigns build the same arm many times."""
-    entry = None
-    if source.endswith(".urdf") or os.sep in source or "/" in source:
-        model = build_urdf(Path(source))
-        name = Path(source).stem
-    else:
-        entry = arm_entry(source)
-        model = build_urdf(robot_data_dir() / entry.urdf)
-        name = source
-    if locked_joints is None:
-        locked_joints = entry.locked_joints if entry else ()
-    model = lock_joints(model, locked_joints)
-    if gravity is not None:
-        model.gravity.linear = np.array(gravity, dtype=float)
-    check_physical(model)
-    return model, name, entry.ee_frame if entry is not None else None
-
-
-def load_robot(
-    source: str | os.PathLike[str],
-    *,
-    ee_frame: str | None = None,
-    task: str = "xyz",
-    locked_joints: Sequence[str] | None = None,
-    gravity: Sequence[float] | None = None,
-    viscous_friction: Sequence[float] | float | None = None,
-) -> Robot:
-    """Load an arm from a URDF path, an example-robot-data name or a YAML config.
-
-    source: ``robots/reyes_kelly.urdf``, ``"panda"``, or ``configs/reyes_kelly.yaml`` (the
-        config's robot section then sets everything, and every keyword is refused).
-    ee_frame: end-effector frame; default: the table's choice for example-robot-data arms,
-        else the last body frame of the URDF.
-    task: task axes, such as ``"xy"`` or ``"xyz"`` (see ``parse_task``).
-    locked_joints: joints fixed at their neutral value; default: the table's choice
-        (Panda's fingers) for example-robot-data arms, else none.
-    gravity: gravity vector in the world frame [m/s^2]; default (0, 0, -9.81).
-    viscous_friction: diagonal of F [N m s/rad], scalar or (nv,); default: URDF damping.
-    """
-    text = os.fspath(source)
-    if text.endswith((".yaml", ".yml")):
-        given = {
-            k: v
-            for k, v in (
-                ("ee_frame", ee_frame),
-                ("task", None if task == "xyz" else task),
-                ("locked_joints", locked_joints),
-                ("gravity", gravity),
-                ("viscous_friction", viscous_friction),
-            )
-            if v is not None
-        }
-        if given:
-            raise ModelError(
-                f"load_robot: {', '.join(given)} given with the config {text!r}, whose robot "
-                "section sets every setting of the arm; edit the section, or load the URDF"
-            )
-        return RobotSpec.from_config(text).build()
-    if gravity is not None:
-        g = np.asarray(gravity, dtype=float)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise ModelError(f"gravity: got {gravity!r}, expected 3 finite numbers [m/s^2]")
-        gravity = tuple(float(x) for x in g)
-    locked = None if locked_joints is None else tuple(locked_joints)
-    cached, name, table_frame = _model(text, locked, gravity)  # type: ignore[arg-type]
-    if ee_frame is None:
-        ee_frame = table_frame or default_ee_frame(cached)
-    # each Robot its own model: a frame added to one (robot.model.addFrame) must not grow
-    # the model under another Robot's pin.Data, which Pinocchio would then write past
-    return Robot(cached.copy(), ee_frame, task, viscous_friction, name)
-
-
-@record
-class RobotSpec:
-    """How to build the arm; see ``load_robot``. gravity: world frame [m/s^2];
-    viscous_friction: None for the URDF's joint damping, else the diagonal of F."""
-
-    source: str
-    ee_frame: str | None = None
-    task: str = "xyz"
-    locked_joints: tuple[str, ...] | None = None
-    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
-    viscous_friction: tuple[float, ...] | float | None = None
-
-    def build(self) -> Robot:
-        """The arm; a viscous friction of the wrong size is a ModelError."""
-        return load_robot(
-            self.source,
-            ee_frame=self.ee_frame,
-            task=self.task,
-            locked_joints=self.locked_joints,
-            gravity=self.gravity,
-            viscous_friction=self.viscous_friction,
-        )
-
-    @classmethod
-    def parse(cls, sec: Section) -> RobotSpec:
-        """The ``robot`` section of a config (relative paths resolved against its folder)."""
-        source = sec.string("source")
-        if not source:
-            raise ConfigError(
-                f"{sec.key('source')}: got {source!r}, expected a URDF path or an "
-                "example-robot-data name"
-            )
-        if (source.endswith(".urdf") or "/" in source) and not os.path.isabs(source) and sec.base:
-            # normpath, not resolve: resolving follows symlinks, and a loop raises there
-            source = os.path.normpath(sec.base / source)
-        locked = sec.strings("locked_joints") if sec.has("locked_joints") else None
-        gravity = sec.vector("gravity", 3, [0.0, 0.0, -9.81], broadcast=False)
-        viscous = sec.raw("viscous_friction", "urdf")
-        friction: tuple[float, ...] | float | None = None
-        if viscous != "urdf":
-            from .schema import number
-
-            key = sec.key("viscous_friction")
-            if isinstance(viscous, list):
-                friction = tuple(
-                    number(x, f"{key}[{i}]", nonneg=True) for i, x in enumerate(viscous)
-                )
-            else:
-                friction = number(viscous, key, nonneg=True)
-        spec = cls(
-            source,
-            sec.string("ee_frame", None),
-            sec.string("task", "xyz") or "xyz",
-            locked,
-            (float(gravity[0]), float(gravity[1]), float(gravity[2])),
-            friction,
-        )
-        sec.done()
-        return spec
-
-    @classmethod
-    def from_config(cls, path: str | os.PathLike[str]) -> RobotSpec:
-        """The robot section of a YAML config file."""
-        from .schema import Section
-        from .yamlio import read_yaml_file  # YAML only when a config is read
-
-        p = Path(path)
-        data = read_yaml_file(p)
-        if not isinstance(data, dict):
-            raise ConfigError(f"{p}: got {type(data).__name__}, expected a mapping of sections")
-        top = Section(data, "", p.parent.resolve())
-        try:
-            return cls.parse(top.section("robot"))
-        except FdiError as exc:
-            raise ConfigError(f"{p}: {exc}") from None

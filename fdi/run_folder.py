@@ -199,6 +199,12 @@ class RunFolder:
             raise FdiError("RunFolder.path: the folder is not open")
         return self.staging / name
 
+    def files(self) -> list[str]:
+        """The run's files written so far, summary.json aside (each written whole)."""
+        if self.staging is None:
+            raise FdiError("RunFolder.files: the folder is not open")
+        return sorted(p.name for p in self.staging.iterdir() if p.name != "summary.json")
+
     def publish(self) -> Path:
         """Put the run in place of ``out``, whole; signals wait until it is done."""
         if self.staging is None:

@@ -298,3 +298,26 @@ def test_a_signal_at_any_moment_is_one_line_and_its_exit_code(sig, code, delay, 
     assert proc.returncode == code, err
     assert "Traceback" not in err and len(err.strip().splitlines()) <= 2, err
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".run.partial")]
+
+
+def test_an_interrupt_among_the_figures_keeps_the_run_and_lists_what_is_there(
+    tmp_path, monkeypatch
+):
+    import fdi.plots as plots
+
+    real, calls = plots.save_png, []
+
+    def second_interrupts(fig, path):
+        calls.append(path.name)
+        out = real(fig, path)
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+        return out
+
+    monkeypatch.setattr(plots, "save_png", second_interrupts)
+    out = tmp_path / "run"
+    assert cli.main(["--robot", str(REAL), "--out", str(out), *SHORT, "--log", "none"]) == 130
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["scenarios"]) == list(fdi.SCENARIOS) and summary["completed"] is False
+    assert sorted(p.name for p in out.iterdir()) == sorted([*summary["files"], "summary.json"])
+    assert set(calls[:2]) <= set(summary["files"])
