@@ -16,6 +16,7 @@ import yourdfpy
 
 from .errors import ModelError
 from .plant import Stiffness, stiffness
+from .posture import Posture, working_posture
 from .records import PlantConfig
 from .robot import default_ee_frame
 from .robot_data import ARMS, ArmEntry, arm_entry, robot_data_dir
@@ -58,6 +59,8 @@ class ArmReport:
     problems: tuple[str, ...]
     stiffness: Stiffness | None = None  # the stiffest joint at neutral, 1 kHz (arm_report)
     coulomb: float = 0.01  # the Coulomb friction the stiffness check declared, of effort
+    chain: tuple[str, ...] = ()  # the joints that move, base to tip
+    posture: Posture | None = None  # a working posture (with a tip)
 
 
 def _float(x: object) -> float | None:
@@ -109,10 +112,17 @@ def _resolve(source: str | os.PathLike[str]) -> tuple[str, Path, tuple[str, ...]
     return text, robot_data_dir() / entry.urdf, entry.locked_joints
 
 
-def arm_report(source: str | os.PathLike[str], coulomb: float = 0.01) -> ArmReport:
+def arm_report(
+    source: str | os.PathLike[str],
+    coulomb: float = 0.01,
+    tip: str | None = None,
+    base: str | None = None,
+) -> ArmReport:
     """Inspect an example-robot-data arm by name, or any URDF by path. coulomb: the
     Coulomb friction the stiffness check declares, as a fraction of each joint's effort
-    limit (0.01: what the shipped configs declare), regularised over 0.01 rad/s."""
+    limit (0.01: what the shipped configs declare), regularised over 0.01 rad/s. tip,
+    base: the arm of a whole robot, the chain from base to tip (``load_robot``); with a
+    tip, the report has a working posture (``fdi.posture.working_posture``)."""
     name, path, locked = _resolve(source)
     try:
         urdf = yourdfpy.URDF.load(
@@ -122,7 +132,23 @@ def arm_report(source: str | os.PathLike[str], coulomb: float = 0.01) -> ArmRepo
         raise ModelError(f"malformed URDF {str(path)!r}: {exc}") from None
     entry = ARMS.get(name) if not str(source).endswith(".urdf") else None
     # a task of 1 axis is always possible: it builds the model without assuming a size
-    robot = load_robot(path if entry is None else name, task="x", locked_joints=locked)
+    where = path if entry is None else name
+    robot = load_robot(
+        where, task="x", locked_joints=None if base else locked, ee_frame=tip, base=base
+    )
+    if base:  # the joints off the chain
+        kept = set(robot.model.names[1:])
+        locked = tuple(
+            j.name for j in urdf.robot.joints if j.type != "fixed" and j.name not in kept
+        )
+    posture = None
+    if tip is not None:
+        task = "xyz" if robot.nv >= 3 else "xy"
+        posture = working_posture(
+            load_robot(
+                where, task=task, locked_joints=None if base else locked, ee_frame=tip, base=base
+            )
+        )
     model = robot.model
     moving = [j for j in urdf.robot.joints if j.type != "fixed"]
     # the joint vector's order, which per-joint config values follow (the URDF's file order
@@ -161,7 +187,7 @@ def arm_report(source: str | os.PathLike[str], coulomb: float = 0.01) -> ArmRepo
     )
     stiff = stiffness(robot, plant, robot.neutral(), 1.0e-3)
     bodies = tuple(f.name for f in robot.model.frames if f.type.name == "BODY")
-    suggested = entry.ee_frame if entry else default_ee_frame(robot.model)
+    suggested = tip or (entry.ee_frame if entry else default_ee_frame(robot.model))
     return ArmReport(
         name,
         str(path),
@@ -174,6 +200,8 @@ def arm_report(source: str | os.PathLike[str], coulomb: float = 0.01) -> ArmRepo
         tuple(_problems(urdf)),
         stiff,
         coulomb,
+        tuple(robot.model.names[1:]),
+        posture,
     )
 
 

@@ -262,6 +262,13 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
         help="the Coulomb friction the stiff-joint check declares, as a fraction of each "
         "joint's effort limit (default 0.01, as the shipped configs declare)",
     )
+    p.add_argument("--tip", metavar="FRAME", help="the end-effector frame: adds a working posture")
+    p.add_argument(
+        "--base",
+        metavar="FRAME",
+        help="on a whole robot, the frame the arm starts from: only the chain of joints "
+        "from it to --tip moves, the others are locked (config key robot.base)",
+    )
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:
@@ -272,14 +279,17 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
             print(f"{name:<16} {e.ee_frame:<24} {', '.join(e.locked_joints) or '-':<40} {e.urdf}")
         return 0
     try:
-        rep = arm_report(args.arm, coulomb=args.coulomb)
+        if args.base and not args.tip:
+            raise ModelError("--base: needs --tip, the frame the chain runs to")
+        rep = arm_report(args.arm, coulomb=args.coulomb, tip=args.tip, base=args.base)
     except ModelError as exc:
         log.error("fdi-robots: error: %s", exc)
         return 2
     print(f"{rep.name}: {rep.urdf}")
     print(f"nq = {rep.nq}, nv = {rep.nv} (locked: {', '.join(rep.locked_joints) or 'none'})")
     print(f"suggested ee_frame: {rep.suggested_ee_frame}")
-    reordered = any(j.index is not None and j.index != j.urdf_index for j in rep.joints)
+    kept = [j for j in rep.joints if j.index is not None]  # in the joint vector's order
+    reordered = [j.urdf_index for j in kept] != sorted(j.urdf_index for j in kept)
     print(
         "\njoints in the order of the joint vector (per-joint config values follow it)"
         + ("; the URDF lists them in another order (its column 'urdf #')" if reordered else "")
@@ -301,6 +311,18 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
             f"{100 * rep.coulomb:g} % of each effort limit over 0.01 rad/s): {s.joint}, "
             f"{s.rate:.0f} 1/s: {s.substeps} RK4 substeps per 1 ms period"
             + ("" if s.substeps == 1 else " (plant.substeps: auto picks them)")
+        )
+    if args.base:
+        print(
+            f"\nchain from {args.base} to {args.tip}: {len(rep.chain)} joints "
+            f"({', '.join(rep.chain)}); {len(rep.locked_joints)} others locked"
+        )
+    if rep.posture is not None:
+        p = rep.posture
+        print(
+            f"\nworking posture (initial.q), the best sigma_min(J) of {p.candidates} postures "
+            f"10 % inside the limits, holding the arm up within half of each effort limit: "
+            f"[{', '.join(f'{a:.3f}' for a in p.angles)}] rad, sigma_min {p.sigma_min:.3f} m"
         )
     print("\nbody frames: " + ", ".join(rep.body_frames))
     print("\nproblems: " + ("none" if not rep.problems else ""))

@@ -24,7 +24,7 @@ from .urdf import build_urdf, check_physical, lock_joints
 if TYPE_CHECKING:
     from .schema import Section
 
-__all__ = ["RobotSpec", "load_robot"]
+__all__ = ["RobotSpec", "chain_joints", "load_robot"]
 
 
 @functools.lru_cache(maxsize=64)
@@ -58,6 +58,7 @@ def load_robot(
     locked_joints: Sequence[str] | None = None,
     gravity: Sequence[float] | None = None,
     viscous_friction: Sequence[float] | float | None = None,
+    base: str | None = None,
 ) -> Robot:
     """Load an arm from a URDF path, an example-robot-data name or a YAML config.
 
@@ -70,6 +71,9 @@ def load_robot(
         (Panda's fingers) for example-robot-data arms, else none.
     gravity: gravity vector in the world frame [m/s^2]; default (0, 0, -9.81).
     viscous_friction: diagonal of F [N m s/rad], scalar or (nv,); default: URDF damping.
+    base: a frame of a whole robot (a torso, an arm mount): only the chain of joints from
+        it to ee_frame moves, every other joint is locked at its neutral value (what a
+        humanoid's or a mobile manipulator's arm needs; ``chain_joints``).
     """
     text = os.fspath(source)
     if text.endswith((".yaml", ".yml")):
@@ -81,6 +85,7 @@ def load_robot(
                 ("locked_joints", locked_joints),
                 ("gravity", gravity),
                 ("viscous_friction", viscous_friction),
+                ("base", base),
             )
             if v is not None
         }
@@ -96,6 +101,12 @@ def load_robot(
             raise ModelError(f"gravity: got {gravity!r}, expected 3 finite numbers [m/s^2]")
         gravity = tuple(float(x) for x in g)
     locked = None if locked_joints is None else tuple(locked_joints)
+    if base is not None:
+        whole, _, table_frame = _model(text, (), gravity)  # type: ignore[arg-type]
+        ee_frame = ee_frame or table_frame or default_ee_frame(whole)
+        chain = chain_joints(whole, base, ee_frame)
+        others = [n for n in whole.names[1:] if n not in chain]
+        locked = tuple(sorted(set(others) | set(locked or ())))
     cached, name, table_frame = _model(text, locked, gravity)  # type: ignore[arg-type]
     if ee_frame is None:
         ee_frame = table_frame or default_ee_frame(cached)
@@ -104,10 +115,34 @@ def load_robot(
     return Robot(cached.copy(), ee_frame, task, viscous_friction, name)
 
 
+def chain_joints(model: pin.Model, base: str, tip: str) -> list[str]:
+    """The joints that move ``tip`` relative to ``base`` (both frames of ``model``), from
+    the base out: the path of the kinematic tree between them."""
+    for name, what in ((base, "base"), (tip, "ee_frame")):
+        if not model.existFrame(name):
+            bodies = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
+            raise ModelError(f"{what}: no frame {name!r} in the model; body frames are: {bodies}")
+    stop = model.frames[model.getFrameId(base)].parentJoint
+    j = model.frames[model.getFrameId(tip)].parentJoint
+    path = []
+    while j != stop:
+        if j == 0:
+            raise ModelError(
+                f"base: frame {base!r} is not between the root and ee_frame {tip!r}; the chain "
+                "runs from a frame that carries the tip (a torso, an arm mount) to the tip"
+            )
+        path.append(model.names[j])
+        j = model.parents[j]
+    if not path:
+        raise ModelError(f"base: no joint moves {tip!r} relative to {base!r}")
+    return path[::-1]
+
+
 @record
 class RobotSpec:
     """How to build the arm; see ``load_robot``. gravity: world frame [m/s^2];
-    viscous_friction: None for the URDF's joint damping, else the diagonal of F."""
+    viscous_friction: None for the URDF's joint damping, else the diagonal of F; base:
+    the frame the arm's chain starts from on a whole robot (None: the URDF's root)."""
 
     source: str
     ee_frame: str | None = None
@@ -115,6 +150,7 @@ class RobotSpec:
     locked_joints: tuple[str, ...] | None = None
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     viscous_friction: tuple[float, ...] | float | None = None
+    base: str | None = None
 
     def build(self) -> Robot:
         """The arm; a viscous friction of the wrong size is a ModelError."""
@@ -125,6 +161,7 @@ class RobotSpec:
             locked_joints=self.locked_joints,
             gravity=self.gravity,
             viscous_friction=self.viscous_friction,
+            base=self.base,
         )
 
     @classmethod
@@ -160,6 +197,7 @@ class RobotSpec:
             locked,
             (float(gravity[0]), float(gravity[1]), float(gravity[2])),
             friction,
+            sec.string("base", None),
         )
         sec.done()
         return spec
