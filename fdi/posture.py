@@ -5,8 +5,8 @@ The observer identifies a wrist-force fault through J^T: near a singularity some
 directions vanish from the joint torques, and the controller's damping takes over. The
 search draws configurations inside the limits (the neutral one first), keeps those whose
 gravity torque is within ``effort_share`` of each effort limit, and returns the one with
-the largest smallest singular value of the task Jacobian, sigma_min(J) [m]: the rule the
-shipped configs' postures were checked against (docs/arms.md).
+the largest smallest singular value of the task Jacobian, sigma_min(J) [m], the measure
+tests/test_configs.py holds the shipped configs' postures to (docs/arms.md).
 """
 
 from __future__ import annotations
