@@ -7,7 +7,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-__all__ = ["campaign", "diagnose", "robots", "sim"]
+__all__ = ["campaign", "diagnose", "init", "robots", "sim"]
 
 
 def _run(prog: str, module: str, func: str) -> int:
@@ -35,3 +35,7 @@ def campaign() -> int:
 
 def diagnose() -> int:
     return _run("fdi-diagnose", ".diagnose_cli", "main")
+
+
+def init() -> int:
+    return _run("fdi-init", ".init_cli", "main")

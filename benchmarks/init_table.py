@@ -1,0 +1,103 @@
+"""The acceptance table of fdi-init: for each arm, the generated config simulated as it is
+(no hand edits): detection delay, false alarms, accommodation's benefit, joint limits.
+Run from benchmarks/ (the 3-DOF planar arm is written here by hand):
+
+    python init_table.py [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import fdi
+from fdi.init_config import generate
+from fdi.robot_data import robot_data_dir
+
+PLANAR3 = """<?xml version="1.0"?>
+<robot name="planar3">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-2.5" upper="2.5" effort="80" velocity="3"/><dynamics damping="0.5"/></joint>
+  <link name="l1"><inertial><origin xyz="0 0 0.2"/><mass value="3.0"/>
+    <inertia ixx="0.04" ixy="0" ixz="0" iyy="0.04" iyz="0" izz="0.005"/></inertial></link>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.4"/><axis xyz="0 1 0"/>
+    <limit lower="-2.5" upper="2.5" effort="40" velocity="3"/><dynamics damping="0.3"/></joint>
+  <link name="l2"><inertial><origin xyz="0 0 0.15"/><mass value="2.0"/>
+    <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.003"/></inertial></link>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-2.5" upper="2.5" effort="20" velocity="3"/><dynamics damping="0.2"/></joint>
+  <link name="l3"><inertial><origin xyz="0 0 0.08"/><mass value="1.0"/>
+    <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="tip_joint" type="fixed"><parent link="l3"/><child link="tip"/>
+    <origin xyz="0 0 0.15"/></joint>
+  <link name="tip"/>
+</robot>
+"""
+
+
+def arms(folder: Path) -> dict[str, tuple[str, str, str | None]]:
+    erd = robot_data_dir()
+    (folder / "planar3.urdf").write_text(PLANAR3)
+    return {
+        "planar3 (by hand)": (str(folder / "planar3.urdf"), "tip", None),
+        "talos left arm": (
+            str(erd / "talos_data/robots/talos_full_v2.urdf"),
+            "gripper_left_base_link",
+            "torso_2_link",
+        ),
+        "baxter left arm": (
+            str(erd / "baxter_description/urdf/baxter.urdf"),
+            "left_gripper",
+            "left_arm_mount",
+        ),
+        "tiago arm": (
+            str(erd / "tiago_description/robots/tiago.urdf"),
+            "arm_7_link",
+            "torso_lift_link",
+        ),
+        "so-101": (str(erd / "so_arm_description/urdf/so101.urdf"), "gripper_frame_link", None),
+        "panda": ("panda", "panda_hand_tcp", None),
+        "ur5": ("ur5", "tool0", None),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=None, help="keep the generated configs here")
+    args = ap.parse_args()
+    folder = args.out or Path(tempfile.mkdtemp(prefix="fdi-init-"))
+    folder.mkdir(parents=True, exist_ok=True)
+    head = (
+        f"{'arm':<18} {'n':>2} {'task':<4} {'subst':>5} {'fault [N]':>22} {'delay':>6} {'FA':>3} "
+        f"{'benefit':>8} {'limits h/f/a':>13}  warnings"
+    )
+    print(head)
+    for name, (source, tip, base) in arms(folder).items():
+        r = generate(source, tip, base)
+        path = folder / f"{name.split()[0]}.yaml"
+        path.write_text(r.text)
+        cfg = fdi.load_config(path)
+        res = {s: fdi.simulate(cfg, s) for s in fdi.SCENARIOS}
+        f, a = res["fault"].summary, res["accommodated"].summary
+        delay = "-" if f.detection_delay is None else f"{1e3 * f.detection_delay:.0f}ms"
+        fa = sum(x.summary.false_alarms for x in res.values())
+        benefit = f.impedance_error_rms_after_fault / a.impedance_error_rms_after_fault
+        limits = "/".join(str(res[s].summary.joint_limit_violations) for s in fdi.SCENARIOS)
+        from fdi.run_warnings import run_warnings
+
+        warns = run_warnings(cfg, cfg.robot.build(), res)
+        print(
+            f"{name:<18} {r.robot.nv:>2} {r.robot.task:<4} {r.substeps:>5} "
+            f"{r.fault.tolist()!s:>22} {delay:>6} {fa:>3} {benefit:>7.1f}x {limits:>13}  "
+            f"{len(warns)}"
+        )
+    print(f"configs in {folder}")
+
+
+if __name__ == "__main__":
+    main()
