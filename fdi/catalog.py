@@ -61,6 +61,9 @@ class ArmReport:
     coulomb: float = 0.01  # the Coulomb friction the stiffness check declared, of effort
     chain: tuple[str, ...] = ()  # the joints that move, base to tip
     posture: Posture | None = None  # a working posture (with a tip)
+    # (m,) [N]: along each task axis at that posture, the force equivalent of the declared
+    # Coulomb friction (Robot.force_equivalent)
+    force_equivalent: tuple[float, ...] = ()
 
 
 def _float(x: object) -> float | None:
@@ -142,12 +145,16 @@ def arm_report(
             j.name for j in urdf.robot.joints if j.type != "fixed" and j.name not in kept
         )
     posture = None
+    equivalent: tuple[float, ...] = ()
     if tip is not None:
         task = "xyz" if robot.nv >= 3 else "xy"
-        posture = working_posture(
-            load_robot(
-                where, task=task, locked_joints=None if base else locked, ee_frame=tip, base=base
-            )
+        arm = load_robot(
+            where, task=task, locked_joints=None if base else locked, ee_frame=tip, base=base
+        )
+        posture = working_posture(arm)
+        declared = coulomb * np.nan_to_num(np.asarray(arm.model.effortLimit), posinf=0.0)
+        equivalent = tuple(
+            arm.force_equivalent(posture.q, declared, np.eye(arm.m)[k]) for k in range(arm.m)
         )
     model = robot.model
     moving = [j for j in urdf.robot.joints if j.type != "fixed"]
@@ -202,6 +209,7 @@ def arm_report(
         coulomb,
         tuple(robot.model.names[1:]),
         posture,
+        equivalent,
     )
 
 

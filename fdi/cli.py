@@ -324,6 +324,12 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
             f"10 % inside the limits, holding the arm up within half of each effort limit: "
             f"[{', '.join(f'{a:.3f}' for a in p.angles)}] rad, sigma_min {p.sigma_min:.3f} m"
         )
+        axes = "xyz"[: len(rep.force_equivalent)]
+        print(
+            "force equivalent there of the declared Coulomb friction, along "
+            + ", ".join(f"{a} {f:.3g} N" for a, f in zip(axes, rep.force_equivalent, strict=True))
+            + ": a bias smaller than this along an axis hides in the declared uncertainty"
+        )
     print("\nbody frames: " + ", ".join(rep.body_frames))
     print("\nproblems: " + ("none" if not rep.problems else ""))
     for problem in rep.problems:

@@ -12,7 +12,7 @@ in a comment beside it (docs/arms.md, "Bringing in an arm"):
 - the observer's gains designed at the posture (``fdi.gains``), the declared uncertainty
   as above;
 - the fault: a bias along a fixed direction, sized from the force equivalent of the
-  declared uncertainty at the tool (``fdi.run_warnings.force_equivalent``), within what
+  declared uncertainty at the tool (``Robot.force_equivalent``), within what
   the arm can hold; the person's force half of it; the fault set twice it.
 """
 
@@ -31,7 +31,6 @@ from .posture import working_posture
 from .records import PlantConfig
 from .robot import Robot
 from .robot_spec import load_robot
-from .run_warnings import force_equivalent
 
 __all__ = ["MAX_SUBSTEPS_INIT", "InitResult", "generate"]
 
@@ -119,9 +118,9 @@ def generate(
     n, m = robot.nv, robot.m
     q0 = posture.q
     u = DIRECTION[:m] / np.linalg.norm(DIRECTION[:m])
-    eq = force_equivalent(robot, q0, fc, u)
+    eq = robot.force_equivalent(q0, fc, u)
     effort = np.nan_to_num(np.asarray(robot.model.effortLimit, dtype=float), posinf=np.inf)
-    capacity = force_equivalent(robot, q0, effort, u)  # what the joints can hold along u
+    capacity = robot.force_equivalent(q0, effort, u)  # what the joints can hold along u
     size = min(max(FAULT_PER_EQUIVALENT * eq, FAULT_FLOOR), FAULT_SHARE_OF_CAPACITY * capacity)
     fault = np.round(size * u, 2)
     person = np.round(0.5 * size * np.roll(u, 1), 2)

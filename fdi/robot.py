@@ -134,6 +134,18 @@ class Robot:
         )
 
     # -- dynamics -------------------------------------------------------------------------
+    def force_equivalent(self, q: np.ndarray, torque_bound: np.ndarray, u: np.ndarray) -> float:
+        """The largest force [N] along the unit task direction u (m,) at q (nq,) whose joint
+        torques J^T u f stay within torque_bound (n,) [N m] on every joint: the force a
+        declared torque uncertainty can hide (or, with the effort limits, what the joints
+        can hold along u). inf when u moves no joint."""
+        Ju = self.jacobian(q).T @ np.asarray(u, dtype=float)  # (n,)
+        bound = np.asarray(torque_bound, dtype=float)
+        seen = np.abs(Ju) > 1e-12
+        if not np.any(seen):
+            return float("inf")
+        return float(np.min(bound[seen] / np.abs(Ju[seen])))
+
     def describe(self) -> dict[str, Any]:
         """What a summary.json says of the arm: name, sizes, end-effector frame, task."""
         return {

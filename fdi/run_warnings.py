@@ -6,9 +6,9 @@ and lists them in summary.json (``warnings``).
 The fault-size check is the force equivalent of the declared torque uncertainty at the
 tool: a bias f along the unit direction u puts J^T u f on the joints, and the observer
 cannot tell it from the declared unknown torques while |J^T u f|_i <= tau_bar_i on every
-joint i, that is, while f <= min_i tau_bar_i / |(J^T u)_i|. It is a static bound (no
-filter, no mass error, no noise), so it is a lower bound on what a run can detect;
-``fdi.minimum_detectable_bias`` measures the real size by simulation.
+joint i, that is, while f <= min_i tau_bar_i / |(J^T u)_i| (``Robot.force_equivalent``).
+It is a static bound (no filter, no mass error, no noise), so it is a lower bound on what
+a run can detect; ``fdi.minimum_detectable_bias`` measures the real size by simulation.
 """
 
 from __future__ import annotations
@@ -23,18 +23,7 @@ from .records import Config
 from .robot import Robot
 from .sim import RunResult, axis_names
 
-__all__ = ["force_equivalent", "run_warnings"]
-
-
-def force_equivalent(robot: Robot, q: np.ndarray, torque_bound: np.ndarray, u: np.ndarray) -> float:
-    """The largest force [N] along the unit task direction u (m,) at q (nq,) whose joint
-    torques stay within torque_bound (n,) [N m]: inf when u is invisible to every joint."""
-    Ju = robot.jacobian(q).T @ np.asarray(u, dtype=float)  # (n,)
-    bound = np.asarray(torque_bound, dtype=float)
-    seen = np.abs(Ju) > 1e-12
-    if not np.any(seen):
-        return float("inf")
-    return float(np.min(bound[seen] / np.abs(Ju[seen])))
+__all__ = ["run_warnings"]
 
 
 def run_warnings(cfg: Config, robot: Robot, results: Mapping[str, RunResult]) -> list[str]:
@@ -76,9 +65,7 @@ def run_warnings(cfg: Config, robot: Robot, results: Mapping[str, RunResult]) ->
         size = float(np.linalg.norm(b))
         if size > 0:
             u = b / size
-            eq = force_equivalent(
-                robot, cfg.simulation.q0, cfg.observer.uncertainty.torque_bound, u
-            )
+            eq = robot.force_equivalent(cfg.simulation.q0, cfg.observer.uncertainty.torque_bound, u)
             if size <= eq:
                 out.append(
                     f"the fault ({size:.3g} N) is within the force equivalent of the declared "

@@ -10,6 +10,7 @@ import pytest
 
 import fdi
 from fdi import cli
+from fdi.catalog import arm_report
 from fdi.posture import working_posture
 from fdi.robot_data import robot_data_dir
 from fdi.robot_spec import RobotSpec, chain_joints
@@ -83,6 +84,15 @@ def test_fdi_robots_shows_the_chain_and_a_posture(capsys):
     assert re.search(
         r"working posture \(initial\.q\).*: \[[-0-9., ]+\] rad, sigma_min 0\.\d+ m", out
     )
+    rep = arm_report(BAXTER, tip="left_gripper", base="left_arm_mount")
+    arm = fdi.load_robot(BAXTER, ee_frame="left_gripper", base="left_arm_mount")
+    declared = 0.01 * np.asarray(arm.model.effortLimit)
+    for k, f in enumerate(rep.force_equivalent):  # along x, y, z at the working posture
+        assert f == arm.force_equivalent(rep.posture.q, declared, np.eye(3)[k])
+        J_k = arm.jacobian(rep.posture.q)[k]
+        assert np.max(np.abs(J_k * f) / declared) == pytest.approx(1.0, rel=1e-12)
+    line = ", ".join(f"{a} {f:.3g} N" for a, f in zip("xyz", rep.force_equivalent, strict=True))
+    assert f"force equivalent there of the declared Coulomb friction, along {line}" in out
     assert cli.robots_main([str(BAXTER), "--base", "left_arm_mount"]) == 2
     assert (
         capsys.readouterr().err.strip()

@@ -12,7 +12,7 @@ import pytest
 import fdi
 from fdi import cli
 from fdi.config import load_config
-from fdi.run_warnings import force_equivalent, run_warnings
+from fdi.run_warnings import run_warnings
 
 from .conftest import CONFIGS
 
@@ -67,7 +67,7 @@ def test_the_force_equivalent_is_the_torque_bound_through_the_jacobian(shipped):
     q0, tau_bar = cfg.simulation.q0, cfg.observer.uncertainty.torque_bound
     J = robot.jacobian(q0)
     for u in (np.array([1.0, 0.0]), np.array([0.6, 0.8])):
-        f = force_equivalent(robot, q0, tau_bar, u)
+        f = robot.force_equivalent(q0, tau_bar, u)
         t = J.T @ (f * u)
         assert np.max(np.abs(t) / tau_bar) == pytest.approx(1.0, rel=1e-12)  # on the bound
 
