@@ -15,9 +15,8 @@ import numpy as np
 import yourdfpy
 
 from .errors import ModelError
-from .plant import Stiffness, stiffness
+from .plant import Stiffness, declared_stiffness
 from .posture import Posture, working_posture
-from .records import PlantConfig
 from .robot import default_ee_frame
 from .robot_data import ARMS, ArmEntry, arm_entry, robot_data_dir
 from .robot_spec import load_robot
@@ -152,7 +151,7 @@ def arm_report(
             where, task=task, locked_joints=None if base else locked, ee_frame=tip, base=base
         )
         posture = working_posture(arm)
-        declared = coulomb * np.nan_to_num(np.asarray(arm.model.effortLimit), posinf=0.0)
+        declared = coulomb * arm.effort_limits
         equivalent = tuple(
             arm.force_equivalent(posture.q, declared, np.eye(arm.m)[k]) for k in range(arm.m)
         )
@@ -180,19 +179,7 @@ def arm_report(
             key=lambda j: (j.index is None, j.index if j.index is not None else j.urdf_index),
         )
     )
-    z = np.zeros(robot.nv)
-    effort = np.nan_to_num(np.asarray(model.effortLimit, dtype=float), posinf=0.0)
-    fc = coulomb * np.maximum(effort, 0.0)
-    plant = PlantConfig(
-        coulomb_positive=fc,
-        coulomb_negative=fc,
-        coulomb_velocity=0.01,
-        mass_scale=1.0,
-        force_noise_std=np.zeros(1),
-        velocity_noise_std=z,
-        substeps=1,
-    )
-    stiff = stiffness(robot, plant, robot.neutral(), 1.0e-3)
+    stiff = declared_stiffness(robot, coulomb, robot.neutral(), 1.0e-3)
     bodies = tuple(f.name for f in robot.model.frames if f.type.name == "BODY")
     suggested = tip or (entry.ee_frame if entry else default_ee_frame(robot.model))
     return ArmReport(

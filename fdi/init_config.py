@@ -26,9 +26,8 @@ import pinocchio as pin
 
 from ._version import __version__
 from .errors import ModelError
-from .plant import stiffness
+from .plant import declared_stiffness
 from .posture import working_posture
-from .records import PlantConfig
 from .robot import Robot
 from .robot_spec import load_robot
 
@@ -54,24 +53,6 @@ class InitResult(NamedTuple):
     locked_for_stiffness: tuple[str, ...]
     fault: np.ndarray  # (m,) [N]
     force_equivalent: float  # [N] along the fault's direction
-
-
-def _declared(robot: Robot) -> np.ndarray:
-    effort = np.nan_to_num(np.asarray(robot.model.effortLimit, dtype=float), posinf=0.0)
-    return COULOMB_SHARE * np.maximum(effort, 0.0)
-
-
-def _plant(fc: np.ndarray, n: int) -> PlantConfig:
-    z = np.zeros(n)
-    return PlantConfig(
-        coulomb_positive=fc,
-        coulomb_negative=fc,
-        coulomb_velocity=0.01,
-        mass_scale=1.05,
-        force_noise_std=np.zeros(1),
-        velocity_noise_std=z,
-        substeps=0,
-    )
 
 
 def _task_axes(robot: Robot, seed: int) -> str:
@@ -105,8 +86,8 @@ def generate(
             source, ee_frame=tip, base=base, task=m_task, locked_joints=extra or None
         )
         posture = working_posture(robot, margin=POSTURE_MARGIN, seed=seed)
-        fc = _declared(robot)
-        stiff = stiffness(robot.with_mass_scale(1.05), _plant(fc, robot.nv), posture.q, 1.0e-3)
+        fc = COULOMB_SHARE * robot.effort_limits
+        stiff = declared_stiffness(robot.with_mass_scale(1.05), COULOMB_SHARE, posture.q, 1.0e-3)
         if stiff.substeps <= MAX_SUBSTEPS_INIT:
             break
         if robot.nv <= len(robot.rows):
@@ -119,8 +100,9 @@ def generate(
     q0 = posture.q
     u = DIRECTION[:m] / np.linalg.norm(DIRECTION[:m])
     eq = robot.force_equivalent(q0, fc, u)
-    effort = np.nan_to_num(np.asarray(robot.model.effortLimit, dtype=float), posinf=np.inf)
-    capacity = robot.force_equivalent(q0, effort, u)  # what the joints can hold along u
+    effort = robot.effort_limits
+    # what the joints can hold along u (a joint without an effort limit holds anything)
+    capacity = robot.force_equivalent(q0, np.where(effort > 0, effort, np.inf), u)
     size = min(max(FAULT_PER_EQUIVALENT * eq, FAULT_FLOOR), FAULT_SHARE_OF_CAPACITY * capacity)
     fault = np.round(size * u, 2)
     person = np.round(0.5 * size * np.roll(u, 1), 2)

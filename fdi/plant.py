@@ -226,6 +226,22 @@ def plant_step(
     return ok
 
 
+def declared_stiffness(robot: Robot, share: float, q: np.ndarray, dt: float) -> Stiffness:
+    """``stiffness`` under a declared Coulomb friction of ``share`` of each joint's effort
+    limit, regularised over 0.01 rad/s (what fdi-robots and fdi-init declare)."""
+    fc = share * robot.effort_limits
+    cfg = PlantConfig(
+        coulomb_positive=fc,
+        coulomb_negative=fc,
+        coulomb_velocity=0.01,
+        mass_scale=1.0,
+        force_noise_std=np.zeros(1),
+        velocity_noise_std=np.zeros(robot.nv),
+        substeps=0,
+    )
+    return stiffness(robot, cfg, q, dt)
+
+
 class Plant:
     """The reference integrator: M q'' + C v + g + F v + tau_c(v) = tau - J^T f_ext through
     Pinocchio's ``aba``, with the friction and interaction force of the compiled plant."""

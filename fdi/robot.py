@@ -134,6 +134,12 @@ class Robot:
         )
 
     # -- dynamics -------------------------------------------------------------------------
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """The joints' effort limits (n,) [N m or N]; 0 where the URDF gives none."""
+        effort = np.nan_to_num(np.asarray(self.model.effortLimit, dtype=float), posinf=0.0)
+        return np.maximum(effort, 0.0)
+
     def force_equivalent(self, q: np.ndarray, torque_bound: np.ndarray, u: np.ndarray) -> float:
         """The largest force [N] along the unit task direction u (m,) at q (nq,) whose joint
         torques J^T u f stay within torque_bound (n,) [N m] on every joint: the force a
