@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ._version import __version__
-from .cli import _console, _Parser, log
+from .console import Parser, console, log
 from .errors import ConfigError, FdiError, ModelError
 from .run_folder import exit_code
 
@@ -20,8 +20,8 @@ __all__ = ["main"]
 EXTRAS = "fdi-campaign needs dask.distributed, pyarrow and tqdm: pip install 'fdi-cobot[campaign]'"
 
 
-def _parser() -> _Parser:
-    p = _Parser(
+def _parser() -> Parser:
+    p = Parser(
         prog="fdi-campaign",
         description="Run a campaign spec: runs.parquet (one row per run and scenario), "
         "report.json (rates and percentiles with 95 % intervals) and figures. Re-running "
@@ -58,7 +58,7 @@ def _line(report: dict[str, Any]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    _console()
+    console()
     parser = _parser()
     try:
         args = parser.parse_args(argv)

@@ -4,64 +4,29 @@ failure, 2 bad config or arguments, 130 interrupted (what finished is kept)."""
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 from ._version import __version__
 from .config import load_config
-from .errors import ConfigError, FdiError, ModelError
+from .console import Parser, console, guarded, log
+from .errors import ModelError
 from .logs import from_series, write_log
 from .records import Config
 from .results import write_csv, write_json, write_npz
 from .robot import Robot
-from .run_folder import FolderError, RunFolder, deferred_signals, exit_code
+from .run_folder import RunFolder, deferred_signals
 from .run_warnings import run_warnings
 from .series import column_names
 from .sim import ENGINES, SCENARIOS, RunResult, axis_names, simulate_all
 
 __all__ = ["main", "robots_main"]
 
-log = logging.getLogger("fdi")
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse, with its errors on one line (no usage block) and exit code 2."""
-
-    def error(self, message: str) -> NoReturn:
-        log.error("%s: error: %s", self.prog, message)
-        raise SystemExit(2)
-
-
-class _Stderr(logging.StreamHandler):  # type: ignore[type-arg]
-    """A handler writing bare lines to whatever sys.stderr is at the time of each record."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.setFormatter(logging.Formatter("%(message)s"))
-
-    @property  # type: ignore[override]
-    def stream(self):  # type: ignore[no-untyped-def]
-        return sys.stderr
-
-    @stream.setter
-    def stream(self, value) -> None:  # type: ignore[no-untyped-def]
-        pass
-
-
-def _console() -> None:
-    """Diagnostics go through logging; on the console they are bare lines on stderr."""
-    logger = logging.getLogger("fdi")
-    if not any(isinstance(h, _Stderr) for h in logger.handlers):
-        logger.addHandler(_Stderr())
-        logger.setLevel(logging.INFO)
-        logger.propagate = False
-
 
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = Parser(
         prog="fdi-sim",
         description="Run the seed paper's experiment: healthy, faulty, then faulty and "
         "accommodated. Writes summary.json, time series (.npz, .csv) and figures.",
@@ -219,23 +184,13 @@ def _config_names(robot: Robot) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    _console()
+    console()
     parser = _parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    try:
-        cfg = load_config(args.robot, args.set)
-        return run(cfg, args)
-    except (ConfigError, ModelError, FolderError) as exc:
-        log.error("fdi-sim: error: %s", exc)
-        return 2
-    except KeyboardInterrupt as exc:
-        return exit_code(exc)
-    except FdiError as exc:
-        log.error("fdi-sim: error: %s", exc)
-        return 1
+    return guarded("fdi-sim", lambda: run(load_config(args.robot, args.set), args))
 
 
 def _fmt(x: float | None) -> str:
@@ -246,8 +201,8 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
     """``fdi-robots``: list the loadable arms, or inspect one (name or URDF path)."""
     from .catalog import arm_report, list_arms  # yourdfpy only here
 
-    _console()
-    p = _Parser(
+    console()
+    p = Parser(
         prog="fdi-robots",
         description="Without an argument, list the example-robot-data arms fdi loads by "
         "name. With one (a name or a URDF path), show nq, nv, joints and limits, body "

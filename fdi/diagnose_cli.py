@@ -4,30 +4,26 @@ runtime failure, 2 bad config, log or arguments, 130 interrupted (what was done 
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from ._version import __version__
-from .cli import _console, _Parser
+from .console import Parser, console, guarded, log
 from .diagnosis import DIAGNOSIS_SERIES, diagnose
-from .errors import ConfigError, FdiError, LogError, ModelError
 from .logs import read_log
 from .observer_config import load_diagnosis_config
 from .results import write_csv, write_json, write_npz
-from .run_folder import FolderError, RunFolder, deferred_signals, exit_code
+from .run_folder import RunFolder, deferred_signals
 from .sensor import SensorModel
 from .sim import axis_names
 
 __all__ = ["main"]
 
-log = logging.getLogger("fdi")
-
 
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = Parser(
         prog="fdi-diagnose",
         description="Diagnose a logged run (CSV, Parquet or a ROS 2 bag): the observer over "
         "every sample. Writes summary.json, the diagnosis series (.npz, .csv) and figures.",
@@ -131,21 +127,12 @@ def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    _console()
+    console()
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    try:
-        return run(args)
-    except (ConfigError, ModelError, LogError, FolderError) as exc:
-        log.error("fdi-diagnose: error: %s", exc)
-        return 2
-    except KeyboardInterrupt as exc:
-        return exit_code(exc)
-    except FdiError as exc:
-        log.error("fdi-diagnose: error: %s", exc)
-        return 1
+    return guarded("fdi-diagnose", lambda: run(args))
 
 
 if __name__ == "__main__":  # pragma: no cover

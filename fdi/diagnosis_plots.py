@@ -12,7 +12,7 @@ from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
 from .diagnosis import Diagnosis
-from .plots import axes_or_new, save_png
+from .plots import axes_or_new, residual_lines, save_png
 
 __all__ = ["plot_alarm", "plot_diagnosis_estimate", "plot_diagnosis_residual", "save_diagnosis"]
 
@@ -27,10 +27,7 @@ def _detection(ax: Axes, d: Diagnosis) -> list[Line2D]:
 def plot_diagnosis_residual(d: Diagnosis, ax: Axes | None = None) -> list[Line2D]:
     """||e_x|| against the detection and dead-zone thresholds (log scale)."""
     ax = axes_or_new(ax)
-    s = d.series
-    lines = ax.semilogy(s["t"], np.maximum(s["residual"], 1e-9), lw=1, label="||e_x||")
-    lines += ax.semilogy(s["t"], np.maximum(s["threshold"], 1e-9), "r--", lw=1, label="detection")
-    lines += ax.semilogy(s["t"], np.maximum(s["dead_zone"], 1e-9), "g:", lw=1, label="dead zone")
+    lines = residual_lines(ax, d.series)
     lines += _detection(ax, d)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("residual [rad, rad/s]")

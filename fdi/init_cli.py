@@ -3,23 +3,21 @@ config for an arm (``fdi.init_config``). Exit codes: 0 written, 2 bad arguments 
 
 from __future__ import annotations
 
-import logging
+import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .cli import _console, _Parser
+from .console import Parser, console, guarded
 from .errors import FdiError
 from .init_config import generate, write
 
 __all__ = ["main"]
 
-log = logging.getLogger("fdi")
-
 
 def main(argv: Sequence[str] | None = None) -> int:
-    _console()
-    p = _Parser(
+    console()
+    p = Parser(
         prog="fdi-init",
         description="Write a complete, commented experiment config for an arm: the chain "
         "from --base to --tip, a working posture, the declared model, the substeps, the "
@@ -35,15 +33,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = p.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    try:
-        result = generate(args.source, args.tip, args.base, args.task, args.seed)
-        out = Path(args.out or f"{result.robot.name}.yaml")
-        if out.exists() and out.is_dir():
-            raise FdiError(f"--out: {out} is a folder, expected a config file to write")
-        write(result, out)
-    except (FdiError, OSError) as exc:
-        log.error("fdi-init: error: %s", exc)
-        return 2
+    # every failure here is the arm or the arguments given: bad input, exit 2
+    return guarded("fdi-init", lambda: _init(args), bad_input=(FdiError, OSError))
+
+
+def _init(args: argparse.Namespace) -> int:
+    result = generate(args.source, args.tip, args.base, args.task, args.seed)
+    out = Path(args.out or f"{result.robot.name}.yaml")
+    if out.exists() and out.is_dir():
+        raise FdiError(f"--out: {out} is a folder, expected a config file to write")
+    write(result, out)
     print(
         f"{out}: {result.robot.name}, n = {result.robot.nv}, task {result.robot.task}, "
         f"fault {result.fault.tolist()} N; run it with: fdi-sim --robot {out}"

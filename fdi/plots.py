@@ -24,6 +24,7 @@ __all__ = [
     "plot_fault_estimates",
     "plot_impedance_error",
     "plot_residual",
+    "residual_lines",
     "save_figures",
 ]
 
@@ -99,17 +100,24 @@ def plot_fault_estimates(
     return lines
 
 
+def residual_lines(ax: Axes, series: Mapping[str, np.ndarray]) -> list[Line2D]:
+    """||e_x||, the detection threshold and the dead-zone threshold of a run's or a
+    diagnosis's series, on a log scale."""
+    t = series["t"]
+    lines = ax.semilogy(t, np.maximum(series["residual"], 1e-9), lw=1, label="||e_x||")
+    lines += ax.semilogy(
+        t, np.maximum(series["threshold"], 1e-9), "r--", lw=1, label="detection threshold"
+    )
+    lines += ax.semilogy(
+        t, np.maximum(series["dead_zone"], 1e-9), "g:", lw=1, label="dead-zone threshold ε(t)"
+    )
+    return lines
+
+
 def plot_residual(result: RunResult, ax: Axes | None = None) -> list[Line2D]:
     """||e_x|| against the detection threshold and the dead-zone threshold."""
     ax = axes_or_new(ax)
-    s = result.series
-    lines = ax.semilogy(s["t"], np.maximum(s["residual"], 1e-9), lw=1, label="||e_x||")
-    lines += ax.semilogy(
-        s["t"], np.maximum(s["threshold"], 1e-9), "r--", lw=1, label="detection threshold"
-    )
-    lines += ax.semilogy(
-        s["t"], np.maximum(s["dead_zone"], 1e-9), "g:", lw=1, label="dead-zone threshold ε(t)"
-    )
+    lines = residual_lines(ax, result.series)
     lines += _mark_onset(ax, result)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("residual [rad, rad/s]")
