@@ -1,8 +1,12 @@
 """The acceptance table of fdi-init: for each arm, the generated config simulated as it is
-(no hand edits): detection delay, false alarms, accommodation's benefit, joint limits.
+(no hand edits): detection delay, false alarms, accommodation's benefit, joint limits,
+and the null-space stiffness that fdi.gains.design_null_space chose.
 Run from benchmarks/ (the 3-DOF planar arm is written here by hand):
 
-    python init_table.py [--out DIR]
+    python init_table.py [--out DIR] [--all]
+
+--all: instead, every arm example-robot-data has by name (``fdi-robots``), at its table's
+tip, with the error of any that fdi-init refuses.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from pathlib import Path
 
 import fdi
 from fdi.init_config import generate
-from fdi.robot_data import robot_data_dir
+from fdi.robot_data import ARMS, robot_data_dir
 
 PLANAR3 = """<?xml version="1.0"?>
 <robot name="planar3">
@@ -50,17 +54,11 @@ def arms(folder: Path) -> dict[str, tuple[str, str, str | None]]:
             "gripper_left_base_link",
             "torso_2_link",
         ),
-        "baxter left arm": (
-            str(erd / "baxter_description/urdf/baxter.urdf"),
-            "left_gripper",
-            "left_arm_mount",
-        ),
-        "tiago arm": (
-            str(erd / "tiago_description/robots/tiago.urdf"),
-            "arm_7_link",
-            "torso_lift_link",
-        ),
-        "so-101": (str(erd / "so_arm_description/urdf/so101.urdf"), "gripper_frame_link", None),
+        # by name: the table's chain from left_arm_mount, from torso_lift_link
+        "baxter_left": ("baxter_left", "left_gripper", None),
+        "tiago": ("tiago", "arm_tool_link", None),
+        "so101": ("so101", "gripper_frame_link", None),
+        "xarm7": ("xarm7", "link_eef", None),
         "panda": ("panda", "panda_hand_tcp", None),
         "ur5": ("ur5", "tool0", None),
     }
@@ -69,16 +67,22 @@ def arms(folder: Path) -> dict[str, tuple[str, str, str | None]]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None, help="keep the generated configs here")
+    ap.add_argument("--all", action="store_true", help="every arm by name")
     args = ap.parse_args()
     folder = args.out or Path(tempfile.mkdtemp(prefix="fdi-init-"))
     folder.mkdir(parents=True, exist_ok=True)
     head = (
         f"{'arm':<18} {'n':>2} {'task':<4} {'subst':>5} {'fault [N]':>22} {'delay':>6} {'FA':>3} "
-        f"{'benefit':>8} {'limits h/f/a':>13}  warnings"
+        f"{'benefit':>8} {'limits h/f/a':>13} {'null k':>7}  warnings"
     )
     print(head)
-    for name, (source, tip, base) in arms(folder).items():
-        r = generate(source, tip, base)
+    chosen = {n: (n, e.ee_frame, None) for n, e in ARMS.items()} if args.all else arms(folder)
+    for name, (source, tip, base) in chosen.items():
+        try:
+            r = generate(source, tip, base)
+        except fdi.FdiError as exc:
+            print(f"{name:<18} refused: {exc}")
+            continue
         path = folder / f"{name.split()[0]}.yaml"
         path.write_text(r.text)
         cfg = fdi.load_config(path)
@@ -93,8 +97,8 @@ def main() -> None:
         warns = run_warnings(cfg, cfg.robot.build(), res)
         print(
             f"{name:<18} {r.robot.nv:>2} {r.robot.task:<4} {r.substeps:>5} "
-            f"{r.fault.tolist()!s:>22} {delay:>6} {fa:>3} {benefit:>7.1f}x {limits:>13}  "
-            f"{len(warns)}"
+            f"{r.fault.tolist()!s:>22} {delay:>6} {fa:>3} {benefit:>7.1f}x {limits:>13} "
+            f"{'-' if r.null_space is None else f'{r.null_space.stiffness:.0f}':>7}  {len(warns)}"
         )
     print(f"configs in {folder}")
 

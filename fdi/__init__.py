@@ -20,7 +20,14 @@ if TYPE_CHECKING:
     from .detectability import minimum_detectable_bias
     from .diagnosis import Diagnosis, diagnose
     from .errors import ConfigError, DesignError, FdiError, LogError, ModelError, SimulationError
-    from .gains import design_gamma, design_lambda, estimation_sensitivity, implied_time_constants
+    from .gains import (
+        NullSpaceGains,
+        design_gamma,
+        design_lambda,
+        design_null_space,
+        estimation_sensitivity,
+        implied_time_constants,
+    )
     from .log_schema import LogConfig, LogData, total_torque
     from .logs import from_series, read_log, write_log
     from .metrics import Summary
@@ -61,7 +68,14 @@ _EXPORTS: dict[str, str] = {
         "errors",
     ),
     **dict.fromkeys(
-        ["design_gamma", "design_lambda", "estimation_sensitivity", "implied_time_constants"],
+        [
+            "NullSpaceGains",
+            "design_gamma",
+            "design_lambda",
+            "design_null_space",
+            "estimation_sensitivity",
+            "implied_time_constants",
+        ],
         "gains",
     ),
     **dict.fromkeys(["LogConfig", "LogData", "total_torque"], "log_schema"),
@@ -112,6 +126,7 @@ __all__ = [
     "LogData",
     "LogError",
     "ModelError",
+    "NullSpaceGains",
     "Observer",
     "ObserverConfig",
     "Plant",
@@ -133,6 +148,7 @@ __all__ = [
     "campaign",
     "design_gamma",
     "design_lambda",
+    "design_null_space",
     "diagnose",
     "estimation_sensitivity",
     "from_series",

@@ -18,10 +18,10 @@ from .errors import ModelError
 from .plant import Stiffness, declared_stiffness
 from .posture import Posture, working_posture
 from .robot import default_ee_frame
-from .robot_data import ARMS, ArmEntry, arm_entry, robot_data_dir
+from .robot_data import ARMS, REFUSED, ArmEntry, Refusal, arm_entry, robot_data_dir
 from .robot_spec import load_robot
 
-__all__ = ["ArmReport", "JointInfo", "arm_report", "list_arms"]
+__all__ = ["ArmReport", "JointInfo", "arm_report", "list_arms", "refused_robots"]
 
 
 @dataclass(frozen=True)
@@ -133,6 +133,8 @@ def arm_report(
     except Exception as exc:  # yourdfpy raises lxml and its own errors
         raise ModelError(f"malformed URDF {str(path)!r}: {exc}") from None
     entry = ARMS.get(name) if not str(source).endswith(".urdf") else None
+    base = base or (entry.base if entry else None)  # an arm of a whole robot, by name
+    tip = tip or (entry.ee_frame if entry and entry.base else None)
     # a task of 1 axis is always possible: it builds the model without assuming a size
     where = path if entry is None else name
     robot = load_robot(
@@ -203,3 +205,8 @@ def arm_report(
 def list_arms() -> dict[str, ArmEntry]:
     """Every example-robot-data arm that fdi knows by name, with its table row."""
     return dict(ARMS)
+
+
+def refused_robots() -> dict[str, Refusal]:
+    """Every other robot of example-robot-data, with why it is not loaded by name."""
+    return dict(REFUSED)

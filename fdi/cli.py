@@ -199,14 +199,15 @@ def _fmt(x: float | None) -> str:
 
 def robots_main(argv: Sequence[str] | None = None) -> int:
     """``fdi-robots``: list the loadable arms, or inspect one (name or URDF path)."""
-    from .catalog import arm_report, list_arms  # yourdfpy only here
+    from .catalog import arm_report, list_arms, refused_robots  # yourdfpy only here
 
     console()
     p = Parser(
         prog="fdi-robots",
         description="Without an argument, list the example-robot-data arms fdi loads by "
-        "name. With one (a name or a URDF path), show nq, nv, joints and limits, body "
-        "frames, a suggested end-effector frame, and the problems found in the URDF.",
+        "name, and the robots it does not with the reason. With one (a name or a URDF "
+        "path), show nq, nv, joints and limits, body frames, a suggested end-effector "
+        "frame, and the problems found in the URDF.",
     )
     p.add_argument("arm", nargs="?", help="example-robot-data name or URDF path")
     p.add_argument(
@@ -229,9 +230,15 @@ def robots_main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     if args.arm is None:
-        print(f"{'name':<16} {'ee frame':<24} {'locked joints':<40} urdf")
+        print(f"{'name':<28} {'ee frame':<24} {'base':<18} {'locked joints':<42} urdf")
         for name, e in list_arms().items():
-            print(f"{name:<16} {e.ee_frame:<24} {', '.join(e.locked_joints) or '-':<40} {e.urdf}")
+            print(
+                f"{name:<28} {e.ee_frame:<24} {e.base or '-':<18} "
+                f"{', '.join(e.locked_joints) or '-':<42} {e.urdf}"
+            )
+        print("\nnot loaded by name (a URDF path still loads any of them):")
+        for name, why in refused_robots().items():
+            print(f"  {name}: {why.reason}")
         return 0
     try:
         if args.base and not args.tip:

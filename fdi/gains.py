@@ -13,16 +13,29 @@ times the strongest, though, and it amplifies every residual that is not the fau
 sampling, model error) as much; so S is regularised by rho times its largest eigenvalue,
 which caps that amplification at 1 / rho and slows only the directions weaker than
 rho s_max. docs/arms.md walks through it and the measurements behind rho = 0.05.
+
+The controller's null-space posture gains (n > m) come from the arm too
+(``design_null_space``): stiff enough that the declared joint friction cannot hold the
+self-motion far from the posture.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import DesignError
 from .robot import Robot
 
-__all__ = ["design_gamma", "design_lambda", "estimation_sensitivity", "implied_time_constants"]
+__all__ = [
+    "NullSpaceGains",
+    "design_gamma",
+    "design_lambda",
+    "design_null_space",
+    "estimation_sensitivity",
+    "implied_time_constants",
+]
 
 
 def estimation_sensitivity(robot: Robot, q: np.ndarray, lambda_v: np.ndarray) -> np.ndarray:
@@ -79,7 +92,67 @@ def design_gamma(
 def implied_time_constants(
     robot: Robot, q: np.ndarray, lambda_v: np.ndarray, gamma: np.ndarray
 ) -> np.ndarray:
-    """Time constants [s] of de_w/dt = -Gamma S e_w for given gains, slowest first."""
+    """Time constants [s] of de_w/dt = -Gamma S e_w for given gains, slowest first; inf
+    along a direction the estimate does not move (S singular at q)."""
     S = estimation_sensitivity(robot, q, lambda_v)
     rates = np.linalg.eigvals(np.asarray(gamma) @ S).real
-    return np.sort(1.0 / rates)[::-1]
+    with np.errstate(divide="ignore"):
+        return np.sort(np.where(rates == 0.0, np.inf, 1.0 / rates))[::-1]
+
+
+class NullSpaceGains(NamedTuple):
+    """The null-space posture gains of the controller (``controller.null_space``).
+
+    stiffness [1/s^2], damping [1/s] (critical, 2 sqrt(stiffness)); deviation [rad]: the
+    farthest the declared friction can hold the self-motion from the posture at that
+    stiffness; mass [kg m^2]: the lightest inertia of a self-motion at the posture."""
+
+    stiffness: float
+    damping: float
+    deviation: float
+    mass: float
+
+
+def design_null_space(
+    robot: Robot,
+    q: np.ndarray,
+    torque_bound: np.ndarray,
+    deviation: float = 0.02,
+    max_frequency: float = 50.0,
+    min_stiffness: float = 25.0,
+) -> NullSpaceGains:
+    """Posture stiffness k such that joint friction up to ``torque_bound`` (n,) [N m]
+    cannot hold the self-motion more than ``deviation`` [rad] from the posture q.
+
+    A self-motion along a unit vector u of null(J) meets the spring's torque k d u^T M u at
+    a distance d and a friction torque of at most sum_i |u_i| tau_i <= |tau|; the spring
+    wins beyond d = |tau| / (k lambda_min(N^T M N)), N an orthonormal basis of null(J). So
+    k = |tau| / (lambda_min deviation), kept within [min_stiffness, max_frequency^2]: the
+    cap keeps the self-motion no faster than the impedance's inner loop (50 rad/s, Kp =
+    2500 Md). With the shipped 25 1/s^2, SO-101's friction held its elbow 0.7 rad off the
+    posture and past a limit after a fault (docs/arms.md)."""
+    n, m = robot.nv, robot.m
+    if n <= m:
+        raise DesignError(f"no null space: the arm has nv={n} joints for m={m} task axes")
+    tau = np.asarray(torque_bound, dtype=float)
+    if tau.shape != (n,) or not np.all(np.isfinite(tau)) or np.any(tau < 0):
+        raise DesignError(
+            f"torque_bound: got {tau.tolist()!r}, expected {n} finite numbers >= 0 [N m]"
+        )
+    for name, x in (("deviation", deviation), ("max_frequency", max_frequency)):
+        if not (np.isfinite(x) and x > 0):
+            raise DesignError(f"{name}: got {x!r}, expected a number > 0")
+    if not (np.isfinite(min_stiffness) and 0 <= min_stiffness <= max_frequency**2):
+        raise DesignError(
+            f"min_stiffness: got {min_stiffness!r}, expected a number in [0, max_frequency^2 = "
+            f"{max_frequency**2:g}] [1/s^2]"
+        )
+    T = robot.terms(q, np.zeros(n))
+    _, sv, Vt = np.linalg.svd(T.J)
+    if sv.min() <= 1e-9 * max(sv.max(), 1e-300):
+        raise DesignError(f"J is singular at the posture (singular values {sv.tolist()})")
+    N = Vt[m:].T  # (n, n - m)
+    mass = float(np.linalg.eigvalsh(N.T @ T.M @ N).min())
+    norm = float(np.linalg.norm(tau))
+    k = float(np.clip(norm / (mass * deviation), min_stiffness, max_frequency**2))
+    return NullSpaceGains(k, 2.0 * np.sqrt(k), norm / (mass * k), mass)

@@ -43,6 +43,8 @@ def _init(args: argparse.Namespace) -> int:
     if out.exists() and out.is_dir():
         raise FdiError(f"--out: {out} is a folder, expected a config file to write")
     write(result, out)
+    for w in result.warnings:
+        print(f"fdi-init: warning: {w}", file=sys.stderr)
     print(
         f"{out}: {result.robot.name}, n = {result.robot.nv}, task {result.robot.task}, "
         f"fault {result.fault.tolist()} N; run it with: fdi-sim --robot {out}"

@@ -10,10 +10,13 @@ in a comment beside it (docs/arms.md, "Bringing in an arm"):
   heavier; the RK4 substeps the stiffest joint needs at that posture (a joint that would
   need more than ``MAX_SUBSTEPS_INIT`` is locked instead, and said so);
 - the observer's gains designed at the posture (``fdi.gains``), the declared uncertainty
-  as above;
+  as above; for n > m, null-space posture gains the declared friction cannot defeat
+  (``fdi.gains.design_null_space``);
 - the fault: a bias along a fixed direction, sized from the force equivalent of the
-  declared uncertainty at the tool (``Robot.force_equivalent``), within what
-  the arm can hold; the person's force half of it; the fault set twice it.
+  declared uncertainty at the tool (``Robot.force_equivalent``), then raised to twice
+  the minimum detectable bias measured along it by short simulations
+  (``fdi.minimum_detectable_bias``), within what the arm can hold; the person's force half
+  of it; the fault set twice it.
 """
 
 from __future__ import annotations
@@ -25,11 +28,15 @@ import numpy as np
 import pinocchio as pin
 
 from ._version import __version__
+from .config import parse_config
+from .detectability import minimum_detectable_bias
 from .errors import ModelError
+from .gains import NullSpaceGains, design_null_space
 from .plant import declared_stiffness
 from .posture import working_posture
 from .robot import Robot
 from .robot_spec import load_robot
+from .yamlio import read_yaml
 
 __all__ = ["MAX_SUBSTEPS_INIT", "InitResult", "generate"]
 
@@ -40,6 +47,10 @@ FAULT_PER_EQUIVALENT = 10.0  # the fault, in force equivalents of the declared u
 FAULT_FLOOR = 20.0  # [N]
 FAULT_SHARE_OF_CAPACITY = 0.25  # at most this share of the force the arm can hold
 DIRECTION = np.array([1.0, 0.8, -0.6])  # the fault's direction (then the person's: rolled)
+NULL_DEVIATION = 0.02  # [rad] the farthest the declared friction may hold the self-motion
+DETECTION_WINDOW = 0.2  # [s] a fault counts as detectable when detected this soon
+MDB_FACTOR = 2.0  # the fault is at least this many minimum detectable biases
+FAULT_MAX_SHARE = 0.5  # ... when that is more than the first share, at most this share
 
 
 class InitResult(NamedTuple):
@@ -53,6 +64,9 @@ class InitResult(NamedTuple):
     locked_for_stiffness: tuple[str, ...]
     fault: np.ndarray  # (m,) [N]
     force_equivalent: float  # [N] along the fault's direction
+    null_space: NullSpaceGains | None  # n > m: the controller's posture gains
+    minimum_detectable: float  # [N] measured along the fault's direction (inf: none)
+    warnings: tuple[str, ...]  # what the user should know before running it
 
 
 def _task_axes(robot: Robot, seed: int) -> str:
@@ -79,6 +93,22 @@ def generate(
     if Path(source).is_file():  # the config may be written anywhere: an absolute path
         source = str(Path(source).resolve())
     extra: list[str] = []
+    whole = load_robot(source, ee_frame=tip, base=base, task="x")
+    effort = whole.effort_limits  # (n,) 0 where the URDF gives none
+    model = whole.model
+    missing = [
+        model.names[j]
+        for j in range(1, model.njoints)
+        if model.joints[j].nv
+        and not np.all(effort[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] > 0)
+    ]
+    if missing:
+        raise ModelError(
+            f"joint{'s' if len(missing) > 1 else ''} {', '.join(missing)} of the chain "
+            "ha" + ("ve" if len(missing) > 1 else "s") + " no effort limit in the URDF "
+            "(<limit effort=...> missing or 0): the declared friction, the posture's gravity "
+            "check and the fault's size are shares of it; give the URDF its effort limits"
+        )
     while True:
         probe = load_robot(source, ee_frame=tip, base=base, task="x", locked_joints=extra or None)
         m_task = task or _task_axes(probe, seed)
@@ -92,7 +122,7 @@ def generate(
             break
         if robot.nv <= len(robot.rows):
             raise ModelError(
-                f"fdi-init: joint {stiff.joint} needs {stiff.substeps} RK4 substeps and locking "
+                f"joint {stiff.joint} needs {stiff.substeps} RK4 substeps and locking "
                 f"it would leave fewer joints than task axes ({m_task})"
             )
         extra.append(stiff.joint)
@@ -103,16 +133,15 @@ def generate(
     effort = robot.effort_limits
     # what the joints can hold along u (a joint without an effort limit holds anything)
     capacity = robot.force_equivalent(q0, np.where(effort > 0, effort, np.inf), u)
-    size = min(max(FAULT_PER_EQUIVALENT * eq, FAULT_FLOOR), FAULT_SHARE_OF_CAPACITY * capacity)
-    fault = np.round(size * u, 2)
-    person = np.round(0.5 * size * np.roll(u, 1), 2)
-    bound = float(np.ceil(2.0 * size))
+    cap = FAULT_SHARE_OF_CAPACITY * capacity
+    size = min(max(FAULT_PER_EQUIVALENT * eq, FAULT_FLOOR), cap)
+    null = design_null_space(robot, q0, fc, NULL_DEVIATION) if n > m else None
     locked = [
         name
         for name in load_robot(source, task="x", locked_joints=()).model.names[1:]
         if name not in robot.model.names
     ]
-    text = TEMPLATE.format(
+    fields = dict(
         version=__version__,
         source=source,
         tip=tip,
@@ -127,26 +156,90 @@ def generate(
         substeps=stiff.substeps,
         stiff_joint=stiff.joint,
         stiff_rate=stiff.rate,
-        null_space="  null_space: {stiffness: 25.0, damping: 10.0}   # n > m: hold the posture\n"
-        if n > m
+        null_space=NULL_TEMPLATE.format(
+            k=null.stiffness, d=null.damping, dev=null.deviation, mass=null.mass
+        )
+        if null is not None
         else "",
-        eq=eq,
-        capacity=capacity,
-        bound=bound,
-        person=_vec(person),
-        fault=_vec(fault),
         angles=_vec(posture.angles, 5),
         sigma=posture.sigma_min,
         candidates=posture.candidates,
         margin=POSTURE_MARGIN,
-        per=FAULT_PER_EQUIVALENT,
-        floor=FAULT_FLOOR,
-        share=FAULT_SHARE_OF_CAPACITY,
     )
+    rule = (
+        f"# the fault: {FAULT_PER_EQUIVALENT:g} force equivalents of the declared uncertainty "
+        f"along its direction\n# ({eq:.3g} N each), at least {FAULT_FLOOR:g} N, at most "
+        f"{FAULT_SHARE_OF_CAPACITY:.0%} of what the joints\n# can hold along it ({capacity:.3g} N)"
+    )
+    # the static force equivalent ignores how M^-1 spreads a light wrist's friction bound
+    # over the other joints' thresholds; a short simulation measures what is detected
+    first = TEMPLATE.format(**fields, **_fault_fields(size, u, rule))
+    mdb = float(
+        minimum_detectable_bias(
+            parse_config(read_yaml(first, "fdi-init"), name="fdi-init"),
+            [u],
+            window=DETECTION_WINDOW,
+            max_bias=FAULT_MAX_SHARE * capacity,
+            tolerance=0.05,
+        )[0]
+    )
+    warnings: list[str] = []
+    top = FAULT_MAX_SHARE * capacity
+    if not np.isfinite(mdb):
+        rule += (
+            f";\n# measured: no bias up to {top:.3g} N ({FAULT_MAX_SHARE:.0%} of what the joints "
+            f"hold) is detected within {DETECTION_WINDOW:g} s of\n# its onset here "
+            "(fdi.minimum_detectable_bias)"
+        )
+        warnings.append(
+            f"no bias along the fault's direction up to {top:.3g} N ({FAULT_MAX_SHARE:.0%} of "
+            f"what the joints hold) is detected within {DETECTION_WINDOW:g} s at this posture: "
+            "expect no detection; try another --seed, or declare less uncertainty"
+        )
+    elif MDB_FACTOR * mdb > size:
+        size = min(MDB_FACTOR * mdb, top)
+        rule += (
+            f";\n# raised to {MDB_FACTOR:g} times the smallest bias along it that is detected "
+            f"within {DETECTION_WINDOW:g} s here\n# ({mdb:.3g} N, fdi.minimum_detectable_bias)"
+            + (f", at most {FAULT_MAX_SHARE:.0%} of what the joints hold" if size == top else "")
+        )
+    else:
+        rule += (
+            f";\n# measured: the smallest bias along it detected within {DETECTION_WINDOW:g} s "
+            f"here is {mdb:.3g} N"
+        )
+    fault_fields = _fault_fields(size, u, rule)
     return InitResult(
-        text, robot, posture.angles, posture.sigma_min, stiff.substeps, tuple(extra), fault, eq
+        TEMPLATE.format(**fields, **fault_fields),
+        robot,
+        posture.angles,
+        posture.sigma_min,
+        stiff.substeps,
+        tuple(extra),
+        np.round(size * u, 2),
+        eq,
+        null,
+        mdb,
+        tuple(warnings),
     )
 
+
+def _fault_fields(size: float, u: np.ndarray, rule: str) -> dict[str, str]:
+    """The fault of this size along u, the person's force (half of it, along u rolled) and
+    the fault set (twice it), as template fields."""
+    return dict(
+        fault=_vec(np.round(size * u, 2)),
+        person=_vec(np.round(0.5 * size * np.roll(u, 1), 2)),
+        bound=f"{np.ceil(2.0 * size):g}",
+        fault_rule=rule,
+    )
+
+
+NULL_TEMPLATE = """\
+  # n > m: hold the posture (fdi.gains.design_null_space); the declared friction can hold
+  # the self-motion (lightest inertia {mass:.3g} kg m^2) at most {dev:.3g} rad off it
+  null_space: {{stiffness: {k:.1f}, damping: {d:.1f}}}
+"""
 
 TEMPLATE = """\
 # Generated by fdi-init (fdi {version}) for {source}; every value says how it was chosen
@@ -183,7 +276,7 @@ observer:
     mass_error: 0.05
     force_rate: 2000.0           # a person's force changes at most this fast [N/s]
   gate: detection
-  projection: {{kind: box, lower: -{bound:g}, upper: {bound:g}}}   # twice the fault's size [N]
+  projection: {{kind: box, lower: -{bound}, upper: {bound}}}   # twice the fault's size [N]
   isolation: 1.0
 
 accommodation: {{activation: after_detection, correct_feedforward: true}}
@@ -198,9 +291,7 @@ initial:
   q: {angles}
   v: 0.0
 
-# the fault: {per:g} force equivalents of the declared uncertainty along its direction
-# ({eq:.3g} N each), at least {floor:g} N, at most {share:.0%} of what the joints
-# can hold along it ({capacity:.3g} N)
+{fault_rule}
 fault: {{kind: bias, onset: 2.0, value: {fault}}}
 
 simulation: {{dt: 1.0e-3, horizon: 10.0, seed: 0}}

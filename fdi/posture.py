@@ -49,9 +49,10 @@ def working_posture(
     effort = np.asarray(robot.model.effortLimit, dtype=float)
     limited = np.isfinite(effort) & (effort > 0)
     lower, upper = robot.limits
-    span = upper - lower
-    lo = np.where(np.isfinite(span), lower + margin * span, -np.inf)
-    hi = np.where(np.isfinite(span), upper - margin * span, np.inf)
+    bounded = np.isfinite(lower) & np.isfinite(upper)  # a continuous joint has neither
+    span = np.where(bounded, upper - lower, 0.0)
+    lo = np.where(bounded, lower + margin * span, -np.inf)
+    hi = np.where(bounded, upper - margin * span, np.inf)
     neutral = robot.neutral()
     inside = np.all((neutral >= lo) & (neutral <= hi))
     candidates = ([neutral] if inside else []) + [_draw(robot, rng, lo, hi) for _ in range(samples)]

@@ -27,6 +27,11 @@ if TYPE_CHECKING:
 __all__ = ["RobotSpec", "chain_joints", "load_robot"]
 
 
+def _is_path(source: str) -> bool:
+    """A URDF path, not an example-robot-data name."""
+    return source.endswith(".urdf") or os.sep in source or "/" in source
+
+
 @functools.lru_cache(maxsize=64)
 def _model(
     source: str, locked_joints: tuple[str, ...] | None, gravity: tuple[float, ...] | None
@@ -34,7 +39,7 @@ def _model(
     """The Pinocchio model of an arm (locked, gravity set, checked), its name and the arm
     table's end-effector frame; cached: campaigns build the same arm many times."""
     entry = None
-    if source.endswith(".urdf") or os.sep in source or "/" in source:
+    if _is_path(source):
         model = build_urdf(Path(source))
         name = Path(source).stem
     else:
@@ -101,6 +106,8 @@ def load_robot(
             raise ModelError(f"gravity: got {gravity!r}, expected 3 finite numbers [m/s^2]")
         gravity = tuple(float(x) for x in g)
     locked = None if locked_joints is None else tuple(locked_joints)
+    if base is None and not _is_path(text):
+        base = arm_entry(text).base  # an arm of a whole robot, by name: the table's chain
     if base is not None:
         whole, _, table_frame = _model(text, (), gravity)  # type: ignore[arg-type]
         ee_frame = ee_frame or table_frame or default_ee_frame(whole)

@@ -1,7 +1,7 @@
 """What a finished experiment should tell its user without being asked: accommodation that
 made things worse, a joint that left its limits, an estimate stuck at the fault set's
-bound, a fault too small to be seen at this posture. ``fdi-sim`` prints each as one line
-and lists them in summary.json (``warnings``).
+bound, a fault never detected, a fault too small to be seen at this posture. ``fdi-sim``
+prints each as one line and lists them in summary.json (``warnings``).
 
 The fault-size check is the force equivalent of the declared torque uncertainty at the
 tool: a bias f along the unit direction u puts J^T u f on the joints, and the observer
@@ -59,6 +59,16 @@ def run_warnings(cfg: Config, robot: Robot, results: Mapping[str, RunResult]) ->
                     f"(observer.projection [{lo.min():g}, {hi.max():g}] N): the fault may be "
                     "larger than the set, or the estimate ran off"
                 )
+    onset, horizon = cfg.fault.onset, cfg.simulation.horizon
+    for name in ("fault", "accommodated"):
+        r = results.get(name)
+        if r is not None and r.completed and onset < horizon and not r.summary.detected:
+            out.append(
+                f"{name}: the fault was never detected in the {horizon - onset:.3g} s after "
+                f"its onset at {onset:g} s: it is smaller than what the threshold can see at "
+                "this posture under the declared uncertainty (fdi.minimum_detectable_bias "
+                "measures that size along any direction)"
+            )
     bias = cfg.fault.value if isinstance(cfg.fault, Bias) else None
     if bias is not None and fault is not None:
         b = np.asarray(bias, dtype=float)

@@ -113,3 +113,43 @@ def test_the_stiff_joint_check_matches_the_plants(capsys):
     assert rep.stiffness.substeps > 10 and rep.stiffness.joint.endswith("joint_6")
     assert cli.robots_main(["kinova"]) == 0
     assert f"{rep.stiffness.substeps} RK4 substeps per 1 ms period" in capsys.readouterr().out
+
+
+def test_every_robot_of_example_robot_data_is_an_arm_by_name_or_refused_with_a_reason():
+    # "every": checked against the URDFs installed, so a new example-robot-data release
+    # with a robot neither table names fails here
+    from fdi.robot_data import ARMS, REFUSED, robot_data_dir
+
+    root = robot_data_dir()
+    installed = {str(p.relative_to(root)) for p in root.rglob("*.urdf")}
+    named = {e.urdf for e in ARMS.values()} | {u for r in REFUSED.values() for u in r.urdfs}
+    assert installed == named
+    assert not set(ARMS) & set(REFUSED)
+
+
+@pytest.mark.parametrize("name", sorted(list_arms()))
+def test_every_arm_by_name_loads_with_its_chain(name):
+    entry = list_arms()[name]
+    robot = fdi.load_robot(name, task="xyz" if name not in TWO_JOINTS else "xy")
+    assert robot.ee_frame == entry.ee_frame and robot.nv >= 2
+    assert not set(entry.locked_joints) & set(robot.model.names)
+    if entry.base:  # a whole robot: only the chain from base to tip moves
+        assert robot.nv == 7  # the seven arm joints of Baxter, TIAGo and PR2
+
+
+def test_a_refused_robot_says_why():
+    with pytest.raises(fdi.ModelError) as e:
+        fdi.load_robot("anymal")
+    assert str(e.value) == (
+        "example-robot-data robot 'anymal' is not loaded by name: a legged robot with no "
+        "arm: nothing for a wrist force/torque sensor to diagnose"
+    )
+    assert cli.robots_main(["so100"]) == 2
+
+
+TWO_JOINTS = {
+    "double_pendulum",
+    "double_pendulum_continuous",
+    "double_pendulum_simple",
+    "asr_twodof",
+}

@@ -6,8 +6,13 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
+import pytest
+
 import fdi
 from fdi.config import load_config
+from fdi.errors import DesignError
+from fdi.gains import design_null_space
 from fdi.init_cli import main as init_main
 from fdi.init_config import generate
 
@@ -53,7 +58,65 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert re.match(r"fdi-init: error: ee_frame: no frame 'nope' in the model", err)
     assert "\n" not in err and not (tmp_path / "x.yaml").exists()
+    # an arm whose URDF gives no effort limits: every share fdi-init takes is of them
+    assert init_main(["double_pendulum", "--tip", "link2", "--out", str(tmp_path / "p.yaml")]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "fdi-init: error: joints joint1, joint2 of the chain have no effort limit in the URDF "
+        "(<limit effort=...> missing or 0): the declared friction, the posture's gravity check "
+        "and the fault's size are shares of it; give the URDF its effort limits"
+    )
     assert init_main(["ur5"]) == 2  # --tip is required
     assert capsys.readouterr().err.strip() == (
         "fdi-init: error: the following arguments are required: --tip"
     )
+
+
+def test_null_space_gains_beat_the_declared_friction(tmp_path):
+    # SO-101 (n = 4, m = 3): with the shipped arms' 25 1/s^2 the friction held its elbow
+    # 0.7 rad off the posture after the fault's transient, past a limit; the designed gains
+    # keep every joint inside on the same run
+    r = generate("so101", "gripper_frame_link")
+    g = r.null_space
+    assert g is not None and g.stiffness == 2500.0 and g.damping == 100.0  # at the cap
+    # the fault is at least twice the bias measured to be detectable along it (0.01 N: the
+    # rounding of the written fault)
+    assert 0 < r.minimum_detectable and np.linalg.norm(r.fault) >= 2 * r.minimum_detectable - 0.01
+    assert np.isclose(
+        g.deviation * g.stiffness * g.mass, np.linalg.norm(0.01 * r.robot.effort_limits)
+    )
+    out = tmp_path / "so101.yaml"
+    out.write_text(r.text)
+    short = ["simulation.horizon=2.5", "fault.onset=1.0"]
+    weak = ["controller.null_space.stiffness=25.0", "controller.null_space.damping=10.0"]
+    designed = fdi.simulate(load_config(out, short), "accommodated").summary
+    shipped = fdi.simulate(load_config(out, short + weak), "accommodated").summary
+    assert designed.joint_limit_violations == 0
+    assert shipped.joint_limit_violations > 100
+
+
+def test_design_null_space_identity_and_errors():
+    robot = fdi.load_robot("panda", task="xyz")
+    q = robot.neutral()
+    q[3], q[5] = -1.5, 1.5
+    tau = np.full(robot.nv, 0.1)  # [N m]
+    g = design_null_space(robot, q, tau, deviation=1.0)  # well inside the clip
+    # lightest self-motion inertia, against brute force over random null vectors (seed 1)
+    T = robot.terms(q, np.zeros(robot.nv))
+    N = np.linalg.svd(T.J)[2][3:].T
+    u = N @ np.random.default_rng(1).normal(size=(4, 20000))
+    u /= np.linalg.norm(u, axis=0)
+    brute = np.min(np.einsum("ik,ij,jk->k", u, T.M, u))
+    assert g.mass <= brute <= g.mass * 1.05
+    assert np.isclose(g.stiffness, np.linalg.norm(tau) / (g.mass * 1.0), rtol=1e-12)
+    assert np.isclose(g.damping, 2.0 * np.sqrt(g.stiffness), rtol=1e-12)
+    with pytest.raises(DesignError) as e:
+        design_null_space(robot, q, tau[:3])
+    assert str(e.value) == (
+        "torque_bound: got [0.1, 0.1, 0.1], expected 7 finite numbers >= 0 [N m]"
+    )
+    with pytest.raises(DesignError) as e:
+        design_null_space(robot, q, tau, deviation=0.0)
+    assert str(e.value) == "deviation: got 0.0, expected a number > 0"
+    with pytest.raises(DesignError) as e:
+        design_null_space(fdi.load_robot("ur5", task="xyzrpy"), np.zeros(6), np.ones(6))
+    assert str(e.value) == "no null space: the arm has nv=6 joints for m=6 task axes"

@@ -81,3 +81,10 @@ def test_a_fault_within_the_force_equivalent_is_said(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     (line,) = [w for w in summary["warnings"] if w.startswith("the fault (0.361 N)")]
     assert f"fdi-sim: warning: {line}" in err.splitlines()
+    # so small a bias is not detected either, and the run says that too, for both runs
+    assert summary["warnings"][:2] == [
+        f"{s}: the fault was never detected in the 1 s after its onset at 0.5 s: it is "
+        "smaller than what the threshold can see at this posture under the declared "
+        "uncertainty (fdi.minimum_detectable_bias measures that size along any direction)"
+        for s in ("fault", "accommodated")
+    ]
