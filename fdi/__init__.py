@@ -16,6 +16,8 @@ if TYPE_CHECKING:
     from .campaign_spec import CampaignSpec, load_campaign
     from .campaigns import CampaignResult, campaign
     from .config import load_config
+    from .contact import Contact
+    from .contact_observer import ContactEstimate, ContactObserver
     from .controller import ControlOutput, ImpedanceController, ImpedanceFilter
     from .detectability import minimum_detectable_bias
     from .diagnosis import Diagnosis, diagnose
@@ -61,6 +63,8 @@ _EXPORTS: dict[str, str] = {
         ["DiagnosisSetup", "load_diagnosis_config", "load_observer_config"], "observer_config"
     ),
     **dict.fromkeys(["Diagnosis", "diagnose"], "diagnosis"),
+    **dict.fromkeys(["Contact"], "contact"),
+    **dict.fromkeys(["ContactEstimate", "ContactObserver"], "contact_observer"),
     **dict.fromkeys(["minimum_detectable_bias"], "detectability"),
     **dict.fromkeys(["ControlOutput", "ImpedanceController", "ImpedanceFilter"], "controller"),
     **dict.fromkeys(
@@ -112,6 +116,9 @@ __all__ = [
     "CampaignSpec",
     "Config",
     "ConfigError",
+    "Contact",
+    "ContactEstimate",
+    "ContactObserver",
     "ControlOutput",
     "ControllerConfig",
     "DesignError",

@@ -64,12 +64,15 @@ def accommodate(
     f_filter: np.ndarray,
     f_feedforward: np.ndarray,
     used: np.ndarray,
+    allowed: bool = True,
 ) -> bool:
     """The forces the controller uses at time t [s]: f_filter drives the impedance filter,
     f_feedforward enters J^T f of Eq. (9); used (m,): the estimate subtracted (zero when
-    none). True when an estimate was subtracted."""
+    none). allowed: False while the contact diagnosis has not declared a sensor fault
+    (``fdi.momentum``): a contact is never accommodated. True when an estimate was
+    subtracted."""
     m = w.shape[0]
-    on = P.enabled and (P.always or alarm)
+    on = P.enabled and allowed and (P.always or alarm)
     if P.window > 0.0 and not on:
         state[HAS_REF] = state[HAS_FROZEN] = 0.0  # settling counts from when it may act
     elif P.window > 0.0:

@@ -78,12 +78,13 @@ def _row(r: RunResult) -> str:
         f" {s['false_alarms']:>6} {'[' + ', '.join(f'{x:.2f}' for x in w) + ']':>18}"
         f" {num('identification_error_final'):>9} {num('impedance_error_rms_after_fault', 1e3):>10}"
         f" {num('impedance_error_final', 1e3):>9} {num('realtime_factor', 1.0, '{:.1f}'):>6}"
+        f"  {s['diagnosis']}" + (f" ({s['contact_link']})" if s.get("contact_link") else "")
     )
 
 
 HEADER = (
     f"{'scenario':<13} {'detected':<9} {'delay[ms]':>10} {'FA':>6} {'w final [N]':>18}"
-    f" {'id.err[N]':>9} {'xi rms[mm]':>10} {'xi end[mm]':>9} {'RTF':>6}"
+    f" {'id.err[N]':>9} {'xi rms[mm]':>10} {'xi end[mm]':>9} {'RTF':>6}  diagnosis"
 )
 
 

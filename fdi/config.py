@@ -18,11 +18,13 @@ from typing import Any
 import numpy as np
 
 from . import limits
+from .contact import parse_contact
 from .errors import ConfigError, DesignError, FdiError
 from .faults import FAULTS
 from .gains import design_gamma, design_lambda, implied_time_constants
 from .interaction import INTERACTIONS
 from .kinds import Dims
+from .momentum import parse_momentum
 from .potentials import POTENTIALS
 from .projection import PROJECTIONS
 from .records import (
@@ -256,6 +258,16 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
         output=OutputConfig(out.string("dir", None), out.boolean("plots", True)),
         n=n,
         m=m,
+        contact=parse_contact(top.section("contact", required=False), robot),
+    )
+    u = cfg.observer.uncertainty
+    cfg = replace(
+        cfg,
+        momentum=parse_momentum(
+            top.section("momentum_observer", required=False),
+            robot,
+            (u.torque_bound, u.mass_error, u.force_rate),
+        ),
     )
     out.done()
     top.done()

@@ -8,8 +8,10 @@ integrates the plant: the compiled rigid-body kernel or Pinocchio.
 Each period k, at t = k dt (``sample_time``):
 1. sense: the interaction force on the true state, the sensor's reading (noise, fault);
 2. diagnose: every observer takes this sample (observer 0 is the active one, the others
-   are passive: they are computed and recorded, never acted on);
-3. act: the reference, the accommodation policy, the controller's torque;
+   are passive: they are computed and recorded, never acted on), and the momentum
+   observer, when configured, tells a sensor fault from a contact;
+3. act: the reference, the accommodation policy (with the momentum observer, only once it
+   declared a sensor fault), the controller's torque;
 4. diagnostics the loop itself does not need: the impedance error against the true
    force (its own filter, fed f_true), the metrics, the recorded row.
 """
@@ -25,9 +27,11 @@ from ._jit import kernel
 from .accommodation import AccommodationParams, accommodate
 from .clock import time_of
 from .controller import SINGULAR, ControllerParams, ControllerState, controller_step
+from .discrimination import SENSOR_FAULT
 from .faults import fault_reading
 from .interaction import interaction_force
 from .metrics import MetricsParams, metrics_step
+from .momentum import INSTANT, LATCHED, RATIO, MomentumParams, MomentumState, momentum_step
 from .observer_kernel import observer_step
 from .observer_state import (
     ADAPTING,
@@ -61,6 +65,7 @@ class LoopParams(NamedTuple):
     force_noise_std: np.ndarray  # (m,) [N]
     velocity_noise_std: np.ndarray  # (n,) [rad/s]
     observers: tuple[ObserverParams, ...]  # the active one first
+    momentum: MomentumParams  # the momentum observer and the contact diagnosis
     ctrl: ControllerParams
     accommodation: AccommodationParams
     metrics: MetricsParams
@@ -73,6 +78,7 @@ class LoopState(NamedTuple):
     """Everything that changes during a run (besides the plant's q, v), and scratch."""
 
     observers: tuple[ObserverState, ...]
+    momentum: MomentumState
     ctrl: ControllerState
     fault_held: np.ndarray  # (m + 1,) the stuck fault's value
     accommodation: np.ndarray  # the accommodation policy's state
@@ -157,10 +163,24 @@ def control_step(
         )
     active = S.observers[0]
     alarm = active.scal[ALARM] != 0.0
+    allowed = True
+    mo = S.momentum
+    if P.momentum.enabled:  # sensor fault or contact: only a sensor fault is accommodated
+        momentum_step(P.momentum, mo, T, t, period, v_meas, S.tau_prev, S.f_meas, k == 0)
+        allowed = mo.scal[LATCHED] == SENSOR_FAULT
     # 3. act
     reference(P.traj_code, P.traj_p, t, S.pd, S.dpd, S.ddpd, S.Rd)
     on = accommodate(
-        P.accommodation, S.accommodation, t, alarm, active.w, S.f_meas, S.f_filter, S.f_ff, S.w_used
+        P.accommodation,
+        S.accommodation,
+        t,
+        alarm,
+        active.w,
+        S.f_meas,
+        S.f_filter,
+        S.f_ff,
+        S.w_used,
+        allowed,
     )
     C = S.ctrl
     controller_step(P.ctrl, C, T, S.pd, S.dpd, S.ddpd, S.Rd, v_meas, dq_posture, S.f_filter, S.f_ff)
@@ -206,12 +226,15 @@ def control_step(
         row[c[S_.ADAPTING]] = out[ADAPTING]
         row[c[S_.SINGULAR]] = 1.0 if singular else 0.0
         row[c[S_.ACCOMMODATING]] = 1.0 if on else 0.0
+        row[c[S_.MOMENTUM_RATIO]] = mo.scal[RATIO]
+        row[c[S_.DIAGNOSIS]] = mo.scal[INSTANT]
         for i in range(q.shape[0]):
             row[c[S_.Q] + i] = q[i]
         for i in range(n):
             row[c[S_.V] + i] = v[i]
             row[c[S_.V_MEAS] + i] = v_meas[i]
             row[c[S_.TAU] + i] = C.tau[i]
+            row[c[S_.MOMENTUM_RESIDUAL] + i] = mo.r[i]
         for i in range(m):
             row[c[S_.P] + i] = T.p[i]
             row[c[S_.P_D] + i] = S.pd[i]

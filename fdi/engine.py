@@ -37,7 +37,8 @@ def advance(R: Run, k_end: int) -> None:
         t = sample_time(P, k)
         for i in range(n):
             vm[i] = v[i] + (P.velocity_noise_std[i] * R.velocity_noise[k, i] if noisy_v else 0.0)
-        if not terms(R.rb, R.work, q, vm, R.terms, False):
+        # g and C^T v only for the momentum observer, which reads them
+        if not terms(R.rb, R.work, q, vm, R.terms, P.momentum.enabled):
             R.status[1], R.status[2] = SINGULAR_MASS, t
             break
         if k > 0:

@@ -21,6 +21,7 @@ self-motion far from the posture.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -155,4 +156,4 @@ def design_null_space(
     mass = float(np.linalg.eigvalsh(N.T @ T.M @ N).min())
     norm = float(np.linalg.norm(tau))
     k = float(np.clip(norm / (mass * deviation), min_stiffness, max_frequency**2))
-    return NullSpaceGains(k, 2.0 * np.sqrt(k), norm / (mass * k), mass)
+    return NullSpaceGains(k, 2.0 * math.sqrt(k), norm / (mass * k), mass)

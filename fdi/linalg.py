@@ -21,6 +21,7 @@ __all__ = [
     "exp3",
     "log3",
     "matmul",
+    "norm2",
     "solve",
     "sym_eig_min",
 ]
@@ -86,6 +87,15 @@ def cho_inverse(L: np.ndarray, Ainv: np.ndarray) -> None:
     for i in range(n):
         for j in range(i + 1, n):
             Ainv[i, j] = Ainv[j, i]
+
+
+@kernel
+def norm2(x: np.ndarray) -> float:
+    """The Euclidean norm of a vector."""
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i] * x[i]
+    return math.sqrt(s)
 
 
 @kernel

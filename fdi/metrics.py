@@ -173,6 +173,9 @@ class Summary:
     realtime_factor: float | None
     completed: bool
     engine: str
+    diagnosis: str = "none"  # none, sensor_fault, contact or ambiguous (fdi.momentum)
+    diagnosis_time: float | None = None  # [s]
+    contact_link: str | None = None  # the most likely link of a contact
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -195,6 +198,7 @@ class Summary:
         wall: float,
         completed: bool,
         engine: str,
+        diagnosis: tuple[str, float | None, str | None] = ("none", None, None),
     ) -> Summary:
         """The summary of a run from its accumulator and its observer's final state."""
         k = int(acc[SAMPLES])
@@ -235,4 +239,7 @@ class Summary:
             realtime_factor=t_end / wall if k > 1 and wall > 0 else None,
             completed=bool(completed),
             engine=engine,
+            diagnosis=diagnosis[0],
+            diagnosis_time=diagnosis[1],
+            contact_link=diagnosis[2],
         )

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ._jit import kernel
-from .linalg import matmul, solve
+from .linalg import matmul, norm2, solve
 from .observer_state import (
     ADAPTING,
     ALARM,
@@ -87,14 +87,6 @@ def _coefficients(P: ObserverParams, S: ObserverState, dt: float) -> None:
 
 
 @kernel
-def _norm(e: np.ndarray) -> float:
-    s = 0.0
-    for i in range(e.shape[0]):
-        s += e[i] * e[i]
-    return math.sqrt(s)
-
-
-@kernel
 def _eta_bound(P: ObserverParams, S: ObserverState, dt: float) -> None:
     """The sampled-data bound's drive (2n,), per component of e and in state units, and its
     direct part (docs/paper.md, "The sampled-data bound"):
@@ -145,7 +137,7 @@ def _outside_dead_zone(P: ObserverParams, S: ObserverState, alpha: float) -> boo
     for i in range(n):
         S.e_trial[i] = S.e[i]
         S.e_trial[n + i] = S.e[n + i] - alpha * S.step[i]
-    r = _norm(S.e_trial)
+    r = norm2(S.e_trial)
     return r > threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, S.e_trial, r)
 
 
@@ -274,7 +266,7 @@ def observer_step(
         for i in range(n):
             S.acc_prev[i] = S.acc[i]
         S.scal[HAS_ACC] = 1.0
-        r = _norm(e)
+        r = norm2(e)
         thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, e, r)
         thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, S.direct, e, r)
         if S.scal[ALARM] == 0.0 and t >= P.detection_start:
@@ -291,7 +283,7 @@ def observer_step(
                 if abs(S.w[k]) > P.isolation:
                     S.isolated[k] = 1.0
     else:
-        r = _norm(e)
+        r = norm2(e)
         thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, e, r)
         thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, S.direct, e, r)
     # the model terms at this sample hold over the next period

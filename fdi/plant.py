@@ -20,9 +20,18 @@ import numpy as np
 import pinocchio as pin
 
 from ._jit import as_array, kernel
+from .contact import ContactParams, contact_force, contact_params
 from .interaction import interaction_force
 from .records import PlantConfig
-from .rigid_body import RigidBody, RigidBodyWork, Terms, forward_dynamics, integrate, kinematics
+from .rigid_body import (
+    RigidBody,
+    RigidBodyWork,
+    Terms,
+    forward_dynamics,
+    integrate,
+    kinematics,
+    point_force_torque,
+)
 from .robot import Robot
 
 __all__ = [
@@ -52,6 +61,7 @@ class PlantParams(NamedTuple):
     inv_vc: float  # 1 / v_c [s/rad]
     coulomb: bool
     substeps: int
+    contact: ContactParams  # a person touching the arm away from the sensor (fdi.contact)
 
 
 class PlantWork(NamedTuple):
@@ -71,6 +81,8 @@ class PlantWork(NamedTuple):
     fric: np.ndarray  # (n,)
     f: np.ndarray  # (m,)
     dp: np.ndarray  # (m,)
+    fc: np.ndarray  # (3,) the contact's force
+    scratch: np.ndarray  # (3,)
 
 
 class Stiffness(NamedTuple):
@@ -101,10 +113,15 @@ def stiffness(robot: Robot, cfg: PlantConfig, q: np.ndarray, dt: float) -> Stiff
 
 
 def plant_params(
-    cfg: PlantConfig, damping: np.ndarray, ideal: bool = False, substeps: int | None = None
+    cfg: PlantConfig,
+    damping: np.ndarray,
+    ideal: bool = False,
+    substeps: int | None = None,
+    contact: ContactParams | None = None,
 ) -> PlantParams:
     """ideal drops the Coulomb friction (the mass error is dropped by the caller's model);
-    substeps: the RK4 substeps when the config says ``auto``."""
+    substeps: the RK4 substeps when the config says ``auto``; contact: its kernels' view
+    (``fdi.contact.contact_params``), none by default."""
     n = len(damping)
     fpos = np.zeros(n) if ideal else np.array(cfg.coulomb_positive, dtype=float)
     fneg = np.zeros(n) if ideal else np.array(cfg.coulomb_negative, dtype=float)
@@ -118,12 +135,13 @@ def plant_params(
         1.0 / float(cfg.coulomb_velocity),
         bool(fpos.any() or fneg.any()),
         int(sub),
+        contact if contact is not None else contact_params(None, None),  # type: ignore[arg-type]
     )
 
 
 def new_plant_work(nq: int, n: int, m: int) -> PlantWork:
     z = np.zeros
-    return PlantWork(z(nq), z(nq), z(nq), *(z(n) for _ in range(9)), z(m), z(m))
+    return PlantWork(z(nq), z(nq), z(nq), *(z(n) for _ in range(9)), z(m), z(m), z(3), z(3))
 
 
 @kernel
@@ -169,6 +187,8 @@ def _acceleration(
         for i in range(m):
             s -= T.J[i, j] * W.f[i]
         W.total[j] = s - W.fric[j]
+    if contact_force(P.contact, t, W.scratch, W.fc):
+        point_force_torque(rb, w, P.contact.joint, P.contact.point, W.fc, W.total)
     return forward_dynamics(rb, w, v, W.total, T, out)
 
 
@@ -252,6 +272,8 @@ class Plant:
         self._fric = np.zeros(robot.nv)
         self._f = np.zeros(robot.m)
         self._dp = np.zeros(robot.m)
+        self._fc = np.zeros(3)
+        self._scratch = np.zeros(3)
 
     def friction(self, v: np.ndarray) -> np.ndarray:
         """F v + tau_c(v) (n,) [N m]; it opposes v and enters on the left of Eq. (1)."""
@@ -275,7 +297,20 @@ class Plant:
         friction_torque(self.params, as_array(v), self._fric)
         total = tau - J.T @ self._f
         total -= self._fric
+        if contact_force(self.params.contact, t, self._scratch, self._fc):
+            total += self.contact_torque(q, self._fc)
         return pin.aba(r.model, r.data, q, v, total).copy()
+
+    def contact_torque(self, q: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """J_c^T force (n,) [N m] from Pinocchio's joint Jacobian, moved to the contact point
+        (the reference for ``rigid_body.point_force_torque``)."""
+        r, C = self.robot, self.params.contact
+        pin.computeJointJacobians(r.model, r.data, q)
+        Jj = pin.getJointJacobian(r.model, r.data, C.joint, pin.LOCAL_WORLD_ALIGNED)
+        oMi = r.data.oMi[C.joint]
+        arm = oMi.rotation @ C.point  # from the joint's origin to the point, world frame
+        Jc = Jj[:3] - pin.skew(arm) @ Jj[3:]  # v_c = v_o + omega x arm
+        return Jc.T @ force
 
     def step(
         self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, force: tuple

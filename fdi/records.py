@@ -15,8 +15,10 @@ import numpy as np
 from ._record import frozen_array, record
 
 if TYPE_CHECKING:
+    from .contact import Contact
     from .faults import Fault
     from .interaction import Interaction
+    from .momentum import MomentumConfig
     from .potentials import Potential
     from .projection import Projection
     from .robot_spec import RobotSpec
@@ -228,3 +230,5 @@ class Config:
     output: OutputConfig
     n: int
     m: int
+    contact: Contact | None = None  # a person touching the arm away from the sensor
+    momentum: MomentumConfig | None = None  # the momentum observer and the contact diagnosis

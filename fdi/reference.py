@@ -34,7 +34,7 @@ def advance_reference(R: Run, k_end: int, robot: Robot, plant: Plant) -> None:
             t = sample_time(P, k)
             vm = v + P.velocity_noise_std * R.velocity_noise[k] if noisy_v else v.copy()
             R.v_meas[:] = vm
-            T = robot.terms(q, vm)
+            T = robot.terms(q, vm, joints=R.terms.Jj.shape[0] > 0)
             dq = robot.difference(R.q_prev, q) if k > 0 else R.dq
             dq_post = robot.difference(q, R.posture) if P.ctrl.redundant else R.dq_posture
             control_step(

@@ -49,9 +49,11 @@ __all__ = [
     "export",
     "forward_dynamics",
     "integrate",
+    "joint_jacobians",
     "kinematics",
     "new_terms",
     "new_work",
+    "point_force_torque",
     "terms",
     "unsupported_joints",
 ]
@@ -162,7 +164,9 @@ def new_work(rb: RigidBody) -> RigidBodyWork:
     )
 
 
-def new_terms(nv: int, m: int) -> Terms:
+def new_terms(nv: int, m: int, joints: int = 0) -> Terms:
+    """Terms for an arm of nv velocities and m task axes; joints: the rows of Jj (nj - 1
+    when the joint Jacobians are wanted, else 0)."""
     return Terms(
         M=np.zeros((nv, nv)),
         Minv=np.zeros((nv, nv)),
@@ -176,6 +180,7 @@ def new_terms(nv: int, m: int) -> Terms:
         Jdot_v=np.zeros(m),
         R=np.zeros((3, 3)),
         pos=np.zeros(3),
+        Jj=np.zeros((joints, 6, nv)),
     )
 
 
@@ -208,6 +213,17 @@ def difference(rb: RigidBody, q0: np.ndarray, q1: np.ndarray, out: np.ndarray) -
 
 
 @kernel
+def world_axis(oR: np.ndarray, axis: np.ndarray, j: int) -> tuple[float, float, float]:
+    """Joint j's axis in the world frame, from its world placement oR[j]."""
+    a0, a1, a2 = axis[j, 0], axis[j, 1], axis[j, 2]
+    return (
+        oR[j, 0, 0] * a0 + oR[j, 0, 1] * a1 + oR[j, 0, 2] * a2,
+        oR[j, 1, 0] * a0 + oR[j, 1, 1] * a1 + oR[j, 1, 2] * a2,
+        oR[j, 2, 0] * a0 + oR[j, 2, 1] * a1 + oR[j, 2, 2] * a2,
+    )
+
+
+@kernel
 def frame(rb: RigidBody, w: RigidBodyWork, out: Terms, with_acc: bool) -> None:
     """End-effector placement, task coordinates, world-aligned J and, if with_acc, J-dot v."""
     fj = rb.frame_joint
@@ -235,10 +251,7 @@ def frame(rb: RigidBody, w: RigidBodyWork, out: Terms, with_acc: bool) -> None:
     # the columns of the joints that support the frame; s6 row 0 holds one column
     j = fj
     while j > 0:
-        a0, a1, a2 = axis[j, 0], axis[j, 1], axis[j, 2]
-        x0 = oR[j, 0, 0] * a0 + oR[j, 0, 1] * a1 + oR[j, 0, 2] * a2
-        x1 = oR[j, 1, 0] * a0 + oR[j, 1, 1] * a1 + oR[j, 1, 2] * a2
-        x2 = oR[j, 2, 0] * a0 + oR[j, 2, 1] * a1 + oR[j, 2, 2] * a2
+        x0, x1, x2 = world_axis(oR, axis, j)
         if jtype[j] == PRISMATIC:
             s6[0, 0], s6[0, 1], s6[0, 2] = x0, x1, x2
             s6[0, 3], s6[0, 4], s6[0, 5] = 0.0, 0.0, 0.0
@@ -272,6 +285,62 @@ def frame(rb: RigidBody, w: RigidBodyWork, out: Terms, with_acc: bool) -> None:
 
 
 @kernel
+def joint_jacobians(rb: RigidBody, w: RigidBodyWork, out: np.ndarray) -> None:
+    """out (nj - 1, 6, nv): the world-aligned Jacobian of each joint's origin (Pinocchio's
+    getJointJacobian, LOCAL_WORLD_ALIGNED), from the placements in w."""
+    oR, op, axis, jtype, idx_v, parent = w.oR, w.op, rb.axis, rb.jtype, rb.idx_v, rb.parent
+    nv = out.shape[2]
+    for j in range(1, parent.shape[0]):
+        for r in range(6):
+            for c in range(nv):
+                out[j - 1, r, c] = 0.0
+        i = j
+        while i > 0:
+            x0, x1, x2 = world_axis(oR, axis, i)
+            c = idx_v[i]
+            if jtype[i] == PRISMATIC:
+                out[j - 1, 0, c], out[j - 1, 1, c], out[j - 1, 2, c] = x0, x1, x2
+            else:
+                dx, dy, dz = op[j, 0] - op[i, 0], op[j, 1] - op[i, 1], op[j, 2] - op[i, 2]
+                out[j - 1, 0, c] = x1 * dz - x2 * dy
+                out[j - 1, 1, c] = x2 * dx - x0 * dz
+                out[j - 1, 2, c] = x0 * dy - x1 * dx
+                out[j - 1, 3, c], out[j - 1, 4, c], out[j - 1, 5, c] = x0, x1, x2
+            i = parent[i]
+
+
+@kernel
+def point_force_torque(
+    rb: RigidBody,
+    w: RigidBodyWork,
+    joint: int,
+    point: np.ndarray,
+    force: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """out (nv,) += J_c^T force: the joint torques of a force (3,) [N, world frame] applied
+    at ``point`` (3,) [m, in the frame of ``joint``], from the placements in w."""
+    oR, op, axis, jtype, idx_v, parent = w.oR, w.op, rb.axis, rb.jtype, rb.idx_v, rb.parent
+    c0 = op[joint, 0] + oR[joint, 0, 0] * point[0] + oR[joint, 0, 1] * point[1]
+    c0 += oR[joint, 0, 2] * point[2]
+    c1 = op[joint, 1] + oR[joint, 1, 0] * point[0] + oR[joint, 1, 1] * point[1]
+    c1 += oR[joint, 1, 2] * point[2]
+    c2 = op[joint, 2] + oR[joint, 2, 0] * point[0] + oR[joint, 2, 1] * point[1]
+    c2 += oR[joint, 2, 2] * point[2]
+    f0, f1, f2 = force[0], force[1], force[2]
+    i = joint
+    while i > 0:
+        x0, x1, x2 = world_axis(oR, axis, i)
+        if jtype[i] == PRISMATIC:
+            out[idx_v[i]] += x0 * f0 + x1 * f1 + x2 * f2
+        else:  # the axis against the moment of the force about the joint's origin
+            r0, r1, r2 = c0 - op[i, 0], c1 - op[i, 1], c2 - op[i, 2]
+            out[idx_v[i]] += x0 * (r1 * f2 - r2 * f1) + x1 * (r2 * f0 - r0 * f2)
+            out[idx_v[i]] += x2 * (r0 * f1 - r1 * f0)
+        i = parent[i]
+
+
+@kernel
 def terms(
     rb: RigidBody,
     w: RigidBodyWork,
@@ -286,6 +355,8 @@ def terms(
     crba(rb, w, out.M)
     rnea(rb, w, v, out.nle, out.g, out.Ctv, full)
     frame(rb, w, out, True)
+    if out.Jj.shape[0] > 0:
+        joint_jacobians(rb, w, out.Jj)
     damping, friction, bias, nle = rb.damping, out.friction, out.bias, out.nle
     for i in range(damping.shape[0]):
         friction[i] = damping[i] * v[i]

@@ -220,9 +220,10 @@ class Robot:
         J = pin.getFrameJacobian(model, data, fid, _LWA)[self._rows, :]
         return self._coordinates(data.oMf[fid]), J
 
-    def terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
+    def terms(self, q: np.ndarray, v: np.ndarray, joints: bool = False) -> Terms:
         """Every term of one control step at (q, v), from Pinocchio (the reference for the
-        compiled ``rigid_body.terms``, which fills the same record)."""
+        compiled ``rigid_body.terms``, which fills the same record); joints: with the
+        joint Jacobians ``Jj``."""
         model, data, fid, rows = self.model, self.data, self.frame_id, self._rows
         # one pass: M, nle, the joint Jacobians, placements and, from its RNEA sweep with
         # zero acceleration, the bias accelerations that make Jdot v
@@ -241,7 +242,12 @@ class Robot:
         friction = self.damping * v
         g = _c(pin.computeGeneralizedGravity(model, data, q))
         Ctv = _c(pin.computeCoriolisMatrix(model, data, q, v).T @ v)
-        return Terms(M, Minv, nle, g, Ctv, friction, nle + friction, _c(p), _c(J), _c(jdv), R, pos)
+        Jj = np.empty((model.njoints - 1 if joints else 0, 6, model.nv))
+        for j in range(Jj.shape[0]):  # computeAllTerms computed the joint Jacobians
+            Jj[j] = pin.getJointJacobian(model, data, j + 1, _LWA)
+        return Terms(
+            M, Minv, nle, g, Ctv, friction, nle + friction, _c(p), _c(J), _c(jdv), R, pos, Jj
+        )
 
     @functools.cached_property
     def compiled(self) -> RigidBody | None:

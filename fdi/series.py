@@ -59,6 +59,21 @@ SERIES: tuple[Series, ...] = (
     Series("adapting", "", "", "w moved this sample", True),
     Series("singular", "", "", "the controller damped a near-singular J", True),
     Series("accommodating", "", "", "w is subtracted from the reading", True),
+    Series(
+        "momentum_residual",
+        "n",
+        "N m",
+        "the momentum observer's residual: external torque the sensor does not explain",
+    ),
+    Series(
+        "momentum_ratio", "", "", "max over joints of the residual over its bound (1 + margin) b"
+    ),
+    Series(
+        "diagnosis",
+        "",
+        "",
+        "this sample's diagnosis: 0 none, 1 sensor fault, 2 contact, 3 ambiguous",
+    ),
 )
 # each series' index, by name (a misspelt name fails at import); the kernels use these
 _INDEX = {s.name: i for i, s in enumerate(SERIES)}
@@ -77,6 +92,9 @@ W_USED = _INDEX["w_used"]
 RESIDUAL = _INDEX["residual"]
 THRESHOLD = _INDEX["threshold"]
 DEAD_ZONE = _INDEX["dead_zone"]
+MOMENTUM_RESIDUAL = _INDEX["momentum_residual"]
+MOMENTUM_RATIO = _INDEX["momentum_ratio"]
+DIAGNOSIS = _INDEX["diagnosis"]
 XI = _INDEX["xi"]
 XI_TRUE = _INDEX["xi_true"]
 TASK_ERROR = _INDEX["task_error"]

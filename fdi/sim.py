@@ -20,6 +20,7 @@ import numpy as np
 from . import series
 from .accommodation import accommodation_params, new_accommodation_state
 from .clock import control_rate
+from .contact import contact_params
 from .control_loop import LoopParams, LoopState
 from .controller import controller_params, new_controller_state
 from .engine import advance
@@ -27,6 +28,7 @@ from .errors import ConfigError, FdiError, SimulationError
 from .faults import Bias
 from .limits import MAX_SUBSTEPS, onset_warning
 from .metrics import Summary, metrics_params, new_accumulator
+from .momentum import momentum_params, new_momentum_state, outcome
 from .observer_state import DET_TIME, new_observer_state, observer_params
 from .plant import Plant, new_plant_work, plant_params, stiffness
 from .records import Config, ObserverConfig, Uncertainty
@@ -146,6 +148,10 @@ def build_run(
     force_std = np.zeros(m) if ideal else np.array(cfg.plant.force_noise_std, dtype=float)
     vel_std = np.zeros(n) if ideal else np.array(cfg.plant.velocity_noise_std, dtype=float)
     lay = series.layout(nq, n, m)
+    mo_cfg = cfg.momentum
+    if ideal and mo_cfg is not None:  # told there is no uncertainty, like the PI observer
+        mo_cfg = dataclasses.replace(mo_cfg, torque_bound=np.zeros(n), mass_error=0.0)
+    momentum = momentum_params(mo_cfg, robot, float(dt))
     params = LoopParams(
         dt=float(dt),
         rate=control_rate(float(dt)),
@@ -161,6 +167,7 @@ def build_run(
         force_noise_std=force_std,
         velocity_noise_std=vel_std,
         observers=tuple(observer_params(o, n, m, robot.damping) for o in observers),
+        momentum=momentum,
         ctrl=ctrl,
         accommodation=accommodation_params(cfg.accommodation, scenario == "accommodated"),
         metrics=metrics_params(
@@ -178,6 +185,7 @@ def build_run(
     z = np.zeros
     state = LoopState(
         observers=tuple(new_observer_state(n, m) for _ in observers),
+        momentum=new_momentum_state(n, m, len(momentum.links)),
         ctrl=new_controller_state(n, m),
         fault_held=z(m + 1),
         accommodation=new_accommodation_state(m),
@@ -213,11 +221,17 @@ def build_run(
     run = Run(
         rb=rb,  # type: ignore[arg-type]
         work=new_work(rb) if compiled else None,  # type: ignore[arg-type]
-        terms=new_terms(n, m),
+        terms=new_terms(n, m, robot.model.njoints - 1 if momentum.enabled else 0),
         rb_plant=rbp,  # type: ignore[arg-type]
         work_plant=new_work(rbp) if compiled else None,  # type: ignore[arg-type]
         terms_plant=new_terms(n, m),
-        plant=plant_params(cfg.plant, plant_robot.damping, ideal, stiff.substeps),
+        plant=plant_params(
+            cfg.plant,
+            plant_robot.damping,
+            ideal,
+            stiff.substeps,
+            contact_params(cfg.contact, plant_robot),
+        ),
         plant_work=new_plant_work(nq, n, m),
         params=params,
         state=state,
@@ -283,6 +297,7 @@ def result(setup: RunSetup, completed: bool) -> RunResult:
         wall=setup.wall,
         completed=completed and k == R.params.steps,
         engine=setup.engine,
+        diagnosis=diagnosis_outcome(R, robot),
     )
     rec = series.split(R.rec[:k], setup.layout) if R.rec.shape[0] else {}
     names = axis_names(robot)
@@ -292,6 +307,15 @@ def result(setup: RunSetup, completed: bool) -> RunResult:
         isolated = [names[i] for i in range(robot.m) if o.isolated[i] > 0]
         passive.append(ObserverOutcome(None if np.isnan(det) else det, isolated, o.w.copy()))
     return RunResult(setup.scenario, rec, summary, summary.completed, passive, failure(setup))
+
+
+def diagnosis_outcome(R: Run, robot: Robot) -> tuple[str, float | None, str | None]:
+    """The run's diagnosis, its time [s] and the contact's link. Without a momentum
+    observer, the paper's: every alarm of the PI observer is a sensor fault."""
+    if R.params.momentum.enabled:
+        return outcome(R.state.momentum, robot)
+    det = float(R.state.observers[0].scal[DET_TIME])
+    return ("none", None, None) if np.isnan(det) else ("sensor_fault", det, None)
 
 
 def axis_names(robot: Robot) -> list[str]:

@@ -94,6 +94,9 @@ class Terms(NamedTuple):
     Jdot_v: np.ndarray  # (m,) dJ/dt v [m/s^2]
     R: np.ndarray  # (3, 3) end-effector orientation in the world frame
     pos: np.ndarray  # (3,) end-effector position in the world frame [m]
+    # (nj - 1 or 0, 6, nv): world-aligned Jacobian (linear, angular) of each joint's origin,
+    # joint j in row j - 1; empty when nothing reads it (the contact diagnosis does)
+    Jj: np.ndarray
 
 
 # The kernels read each record member into a local once, index whole arrays with explicit

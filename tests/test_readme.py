@@ -23,39 +23,32 @@ def test_readme_python_example_runs(monkeypatch, capsys):
     assert 2.0 < float(detection_time) < 2.2
 
 
-def test_arms_worked_example_runs_and_gives_the_documented_numbers(tmp_path, monkeypatch):
-    import shutil
-
+def test_arms_worked_example_runs_and_gives_the_documented_numbers():
     import numpy as np
 
-    from fdi.robot_data import robot_data_dir
-
-    (tmp_path / "my_robots").mkdir()
-    shutil.copy(robot_data_dir() / "ur_description/urdf/ur5_robot.urdf", tmp_path / "my_robots")
-    monkeypatch.chdir(tmp_path)
     text = (ROOT / "docs" / "arms.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) == 2
-    namespace: dict[str, object] = {}
-    for block in blocks:
-        code = "\n".join(
-            line[3:] if line.startswith("   ") else line for line in block.splitlines()
-        )
-        exec(compile(code, "docs/arms.md", "exec"), namespace)
-    T, lam, S = namespace["T"], namespace["lam"], namespace["S"]
-    np.testing.assert_allclose(
-        np.linalg.svd(T.J, compute_uv=False), [0.768, 0.627, 0.29], atol=5e-3
-    )
-    np.testing.assert_allclose(lam[6:], [358, 300, 1111, 300, 300, 358], atol=1.0)  # as printed
+    assert len(blocks) == 1
+    ns: dict[str, object] = {}
+    exec(compile(blocks[0], "docs/arms.md", "exec"), ns)
+    robot, post, lam, G = ns["robot"], ns["post"], ns["lam"], ns["G"]
+    n = robot.nv
+    assert post.sigma_min == pytest.approx(0.322, abs=5e-4)
+    np.testing.assert_allclose(lam[n:], [300, 300, 1339, 1213, 300, 313], atol=1.0)  # as printed
     # the Lambda rule: lambda_i = minimum max(1, |b_i|^2 / median |b_j|^2), b_i rows of M^-1 J^T
+    T = robot.terms(post.q, np.zeros(n))
     b2 = np.sum((T.Minv @ T.J.T) ** 2, axis=1)
-    np.testing.assert_allclose(lam[6:], 300.0 * np.maximum(1.0, b2 / np.median(b2)), rtol=1e-12)
-    assert np.linalg.cond(S) == pytest.approx(3.8, abs=0.05)
-    tc = namespace["implied_time_constants"](
-        namespace["robot"], namespace["q0"], lam[6:], namespace["G"]
-    )
+    np.testing.assert_allclose(lam[n:], 300.0 * np.maximum(1.0, b2 / np.median(b2)), rtol=1e-12)
+    tc = ns["implied_time_constants"](robot, post.q, lam[n:], G)
     # Gamma = (S + rho s_max I)^-1 / tau shares S's eigenvectors: each direction settles with
     # tau (s_i + rho s_max) / s_i (tau = 0.01 s, rho = 0.05)
-    s = np.linalg.eigvalsh(S)
+    s = np.linalg.eigvalsh(ns["estimation_sensitivity"](robot, post.q, lam[n:]))
     np.testing.assert_allclose(tc, np.sort(0.01 * (s + 0.05 * s.max()) / s)[::-1], rtol=1e-9)
-    np.testing.assert_allclose(tc, [0.0119, 0.0113, 0.0105], atol=1e-4)  # as docs/arms.md says
+    np.testing.assert_allclose(tc, [0.0109, 0.0107, 0.0105], atol=1e-4)  # as docs/arms.md says
+    tau_c, u = ns["tau_c"], ns["u"]
+    f = robot.force_equivalent(post.q, tau_c, u)
+    assert f == pytest.approx(2.69, abs=5e-3)
+    assert np.max(np.abs(T.J.T @ (f * u)) / tau_c) == pytest.approx(1.0, rel=1e-12)  # on the bound
+    g = ns["design_null_space"](robot, post.q, tau_c)
+    assert (g.stiffness, g.damping) == (2500.0, 100.0)
+    assert g.deviation == pytest.approx(0.063, abs=5e-4)

@@ -1,0 +1,213 @@
+"""A person touching the arm away from the sensor: the contact in the plant, the momentum
+observer, and the diagnosis that tells a sensor fault from a contact (docs/contact.md)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import fdi
+from fdi import rigid_body as rbk
+from fdi.config import load_config
+from fdi.contact import contact_params
+from fdi.plant import Plant, plant_params
+
+from .conftest import CONFIGS, random_states
+
+PANDA = CONFIGS / "panda.yaml"
+SHORT = ["simulation.horizon=1.5", "fault.onset=1.0", "momentum_observer={gain: 100.0}"]
+
+
+def _contact(link: str, point: str, force: str, onset: float = 1.0) -> str:
+    return f"contact={{link: {link}, point: {point}, force: {force}, onset: {onset}}}"
+
+
+def test_the_contact_torque_is_the_virtual_work_of_the_force(arm):
+    # tau . dq = F . dp_c for the point c of the last link, by finite differences along
+    # pin.integrate (central, step 1e-6): J_c^T F in both plants, compiled and Pinocchio's
+    rb = arm.compiled
+    work = rbk.new_work(rb)
+    terms = rbk.new_terms(arm.nv, arm.m)
+    joint = arm.model.frames[arm.frame_id].parentJoint
+    point = np.array([0.03, -0.02, 0.05])  # [m] in the joint's frame
+    # Plant.contact_torque reads only the contact of its parameters
+    ref = Plant(
+        arm, SimpleNamespace(contact=contact_params(None, arm)._replace(joint=joint, point=point))
+    )
+    force = np.array([3.0, -2.0, 5.0])  # [N]
+    for q, _, _ in random_states(arm, 3, seed=7):
+        rbk.kinematics(rb, work, q, terms)
+        tau = np.zeros(arm.nv)
+        rbk.point_force_torque(rb, work, joint, point, force, tau)
+        np.testing.assert_allclose(tau, ref.contact_torque(q, force), atol=1e-12)
+        for i in range(arm.nv):
+            dq = np.zeros(arm.nv)
+            dq[i] = 1e-6
+            ends = []
+            for s in (1.0, -1.0):
+                qs = pin.integrate(arm.model, q, s * dq)
+                pin.forwardKinematics(arm.model, arm.data, qs)
+                ends.append(arm.data.oMi[joint].act(point))
+            assert force @ (ends[0] - ends[1]) / 2e-6 == pytest.approx(tau[i], abs=1e-6)
+
+
+def test_the_joint_jacobians_are_pinocchios(arm):
+    rb = arm.compiled
+    work = rbk.new_work(rb)
+    terms = rbk.new_terms(arm.nv, arm.m, arm.model.njoints - 1)
+    for q, v, _ in random_states(arm, 3, seed=3):
+        rbk.terms(rb, work, q, v, terms, True)
+        np.testing.assert_allclose(terms.Jj, arm.terms(q, v, joints=True).Jj, atol=1e-12)
+
+
+def test_the_momentum_residual_is_the_filtered_contact_torque():
+    # the nominal plant (--ideal: no friction, no mass error), a push of [0, 0, -40] N on
+    # Panda's link 4, held: the residual is the contact's joint torque J_c^T F through the
+    # observer's filter (each period's mean by the trapezoid), and zero before the onset
+    point, force = [0.05, 0.0, 0.0], [0.0, 0.0, -40.0]
+    cfg = load_config(PANDA, [*SHORT, _contact("panda_link4", str(point), str(force))])
+    r = fdi.simulate(cfg, "healthy", ideal=True)
+    t, res, q = r.series["t"], r.series["momentum_residual"], r.series["q"]
+    robot = cfg.robot.build()
+    plant = Plant(robot, plant_params(cfg.plant, robot.damping, ideal=True, substeps=1))
+    joint = robot.model.getJointId("panda_joint4")
+    plant.params = plant.params._replace(
+        contact=contact_params(None, robot)._replace(joint=joint, point=np.array(point))
+    )
+    tau_c = np.array([plant.contact_torque(qk, np.array(force)) for qk in q])
+    tau_c[t < 1.0] = 0.0
+    a = 1.0 - np.exp(-100.0 * 1e-3)
+    expected = np.zeros_like(res)
+    for k in range(1, len(t)):
+        mean = 0.5 * (tau_c[k] + tau_c[k - 1]) if t[k - 1] >= 1.0 else 0.0
+        expected[k] = expected[k - 1] + a * (mean - expected[k - 1])
+    # from 0.1 s on: RK4's last stage of the period that ends at the onset already feels the
+    # step, a sixth of a period's impulse the trapezoid does not see, forgotten by then
+    late = t >= 1.1
+    assert np.abs(res - expected)[late].max() < 1e-4 * np.abs(expected).max()
+    assert np.abs(res[t < 1.0]).max() < 1e-6  # [N m]: the trapezoid's error on M v
+    # and it converges to the contact torque: within 2 % 0.3 s (30 time constants) after
+    k = int(np.searchsorted(t, 1.3))
+    assert np.abs(res[k] - tau_c[k]).max() < 0.02 * np.abs(tau_c[k]).max()
+
+
+def test_a_bias_is_a_sensor_fault_and_is_accommodated():
+    cfg = load_config(PANDA, SHORT)
+    for scenario in ("fault", "accommodated"):
+        s = fdi.simulate(cfg, scenario).summary
+        assert s.diagnosis == "sensor_fault" and s.contact_link is None
+        assert 1.0 <= s.diagnosis_time <= 1.05  # [s]
+    healthy = fdi.simulate(cfg, "healthy").summary
+    assert healthy.diagnosis == "none" and healthy.diagnosis_time is None
+    acc = fdi.simulate(cfg, "accommodated")
+    assert acc.series["accommodating"].any()
+
+
+def test_a_contact_is_reported_and_never_accommodated():
+    # 60 N on Panda's link 5, 5 cm off its axis: the sensor cannot explain joints 1 to 4's
+    # torques with joints 6 and 7 idle; the PI observer alarms too, and would have learned a
+    # bias that does not exist
+    touch = _contact("panda_link5", "[0.05, 0.0, 0.0]", "[0.0, 60.0, 0.0]")
+    cfg = load_config(PANDA, [*SHORT, "accommodation.activation=after_detection", touch])
+    r = fdi.simulate(cfg, "healthy")
+    assert r.summary.diagnosis == "contact"
+    assert r.summary.contact_link in ("panda_link4", "panda_link5")
+    assert r.summary.diagnosis_time - 1.0 < 0.05  # [s]
+    pi_alarm = fdi.simulate(cfg, "healthy").series["alarm"]
+    assert pi_alarm.any()  # the paper's observer is fooled
+    # even in the accommodated scenario with no sensor fault, nothing is subtracted
+    moved = load_config(PANDA, [*SHORT, touch, "fault.value=[0.0, 0.0, 0.0]"])
+    acc = fdi.simulate(moved, "accommodated")
+    assert not acc.series["accommodating"].any()
+
+
+def test_the_papers_arm_cannot_tell_a_contact_on_its_first_link():
+    # n = m = 2: every joint torque is some wrist force, so the sensor explains a push on
+    # link 1 as well as the contact does; the diagnosis says ambiguous, not sensor_fault.
+    # (40 N there stays under the paper's friction bound: the largest ratio is 0.66)
+    cfg = load_config(
+        CONFIGS / "reyes_kelly.yaml",
+        [
+            "simulation.horizon=1.5",
+            "fault.onset=1.0",
+            "momentum_observer={gain: 100.0}",
+            _contact("link1", "[0.2, 0.0, 0.0]", "[0.0, -100.0, 0.0]"),
+        ],
+    )
+    s = fdi.simulate(cfg, "healthy").summary
+    assert s.diagnosis == "ambiguous"
+
+
+def test_both_engines_give_the_same_momentum_observer():
+    touch = _contact(
+        "panda_link3",
+        "[0.0, 0.06, 0.0]",
+        "{kind: ramp, amplitude: [30.0, 0.0, 20.0], onset: 0.0, duration: 0.1}",
+    )
+    cfg = load_config(
+        PANDA,
+        ["simulation.horizon=1.2", "fault.onset=1.0", "momentum_observer={gain: 100.0}", touch],
+    )
+    a = fdi.simulate(cfg, "healthy", engine="reference")
+    b = fdi.simulate(cfg, "healthy")
+    for key in ("q", "momentum_residual", "momentum_ratio", "diagnosis"):
+        np.testing.assert_allclose(a.series[key], b.series[key], atol=1e-9, err_msg=key)
+    assert a.summary.diagnosis == b.summary.diagnosis
+
+
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        (
+            "contact={link: nope, force: [1.0, 0.0, 0.0], onset: 1.0}",
+            "contact.link: no frame 'nope' in the model; bodies: ",
+        ),
+        (
+            "contact={link: panda_link3, force: {kind: hand, stiffness: 1.0, damping: 1.0, "
+            "offset: 0.0}, onset: 1.0}",
+            "contact.force: kind 'hand' is not a time profile; expected one of constant, ramp, "
+            "sine, step, tanh, or three numbers [N]",
+        ),
+        (
+            "contact={link: panda_link3, force: [1.0, 0.0], onset: 1.0}",
+            "contact.force: got [1.0, 0.0], expected a list of 3 numbers",
+        ),
+        (
+            "momentum_observer={gain: -1.0}",
+            "momentum_observer.gain: got -1.0, expected a number > 0",
+        ),
+    ],
+)
+def test_bad_contact_and_momentum_settings_are_refused(setting, message):
+    with pytest.raises(fdi.ConfigError) as e:
+        load_config(PANDA, [setting])
+    assert str(e.value).startswith(message)
+
+
+def test_the_streaming_observer_replays_the_loops_diagnosis():
+    # the recorded samples through ContactObserver (Pinocchio's terms): the loop's residual
+    # to 1e-9 N m and the same diagnosis, time and link
+    touch = _contact("panda_link5", "[0.05, 0.0, 0.0]", "[0.0, 60.0, 0.0]")
+    cfg = load_config(PANDA, [*SHORT, touch])
+    r = fdi.simulate(cfg, "healthy")
+    s = r.series
+    obs = fdi.ContactObserver(cfg.robot.build(), cfg.momentum, cfg.simulation.dt)
+    for k in range(len(s["t"])):
+        tau = s["tau"][k - 1] if k else None
+        est = obs.update(s["t"][k], s["q"][k], s["v_measured"][k], tau, s["f_measured"][k])
+        np.testing.assert_allclose(est.residual, s["momentum_residual"][k], atol=1e-9)
+    assert (est.diagnosis, est.diagnosis_time, est.contact_link) == (
+        r.summary.diagnosis,
+        r.summary.diagnosis_time,
+        r.summary.contact_link,
+    )
+    skipped = obs.update(
+        s["t"][-1] + 1e-3, s["q"][-1], s["v_measured"][-1] * np.nan, None, s["f_measured"][-1]
+    )
+    assert not skipped.valid and np.array_equal(skipped.residual, est.residual)
+    with pytest.raises(fdi.FdiError) as e:
+        obs.update(0.5, s["q"][-1], s["v_measured"][-1], s["tau"][-1], s["f_measured"][-1])
+    assert str(e.value) == f"t: got 0.5 after {float(s['t'][-1])!r}, expected increasing times [s]"
