@@ -43,15 +43,6 @@ class Contact:
     onset: float
     duration: float = math.inf
 
-    def describe(self) -> dict[str, object]:
-        return {
-            "link": self.link,
-            "point": self.point.tolist(),
-            "force": self.force.describe(),
-            "onset": self.onset,
-            "duration": self.duration,
-        }
-
 
 class ContactParams(NamedTuple):
     """The contact as the plant's kernels read it (joint 0: no contact)."""

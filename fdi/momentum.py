@@ -61,16 +61,8 @@ DIAGNOSES = ("none", "sensor_fault", "contact", "ambiguous")  # by code
 
 # scalar state, by index
 STARTED, ALARM, ALARM_TIME, LATCHED, LATCH_TIME, LATCH_LINK = 0, 1, 2, 3, 4, 5
-STREAK_CODE, STREAK_START, STREAK_LINK, STREAK_LEN, INSTANT, RATIO, LINK_NOW = (
-    6,
-    7,
-    8,
-    9,
-    10,
-    11,
-    12,
-)
-N_SCAL = 13
+STREAK_CODE, STREAK_START, STREAK_LINK, STREAK_LEN, INSTANT, RATIO = 6, 7, 8, 9, 10, 11
+N_SCAL = 12
 
 
 @record
@@ -173,7 +165,7 @@ def new_momentum_state(n: int, m: int, links: int) -> MomentumState:
     z = np.zeros
     scal = z(N_SCAL)
     scal[ALARM_TIME] = scal[LATCH_TIME] = math.nan
-    scal[LATCH_LINK] = scal[LINK_NOW] = -1.0
+    scal[LATCH_LINK] = -1.0
     return MomentumState(
         z(n), z(n), z(n), z(n), z(n), z(n), z(n), z(n), scal, new_discrimination_work(n, m)
     )
@@ -231,7 +223,7 @@ def momentum_step(
         code, link = NONE, -1
         if ratio > 1.0:
             code, link = discriminate(S.work, S.r, S.b, P.margin, J, T.Jj, P.links)
-        sc[INSTANT], sc[LINK_NOW] = float(code), float(link)
+        sc[INSTANT] = float(code)
         if code == sc[STREAK_CODE] and (code != CONTACT or link == sc[STREAK_LINK]):
             sc[STREAK_LEN] += 1.0
         else:
