@@ -266,7 +266,7 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
         momentum=parse_momentum(
             top.section("momentum_observer", required=False),
             robot,
-            (u.torque_bound, u.mass_error, u.force_rate),
+            (u.torque_bound, u.mass_error, u.force_rate, u.velocity_noise),
         ),
     )
     out.done()

@@ -15,8 +15,11 @@ a = 1 - exp(-K h): its residual converges to the external torque with time const
 
 The threshold is the sampled-data bound of the same terms, through the same filter: per
 sample and joint, eps_i = tau_bar_i + mu (|dp_i| / h + |g_i| + |(C^T v)_i|)
-+ sum_j |J_ji| rho_j h / 2 (friction bound, mass error, the person's force changing within
-the period), and b_k = b_{k-1} + a (eps_k - b_{k-1}). The filter is positive, so |e_i| <=
++ sum_j |J_ji| rho_j h / 2 + F_i sigma_i (friction bound, mass error, the person's force
+changing within the period, a velocity noise of amplitude sigma through F v), and
+b_k = b_{k-1} + a (eps_k - b_{k-1}). The noise also enters p = M v, differenced: the filter
+of differences telescopes, so it adds at most 2 a sum_j |M_ij| sigma_j / h to |r_i|, which is
+added to b after the filter. The filter is positive, so |e_i| <=
 eps_i on every sample gives |r_i| <= b_i: a healthy arm never crosses (1 + margin) b.
 ``fdi.discrimination`` splits the crossing residual into what a wrist-force error can
 explain and what it cannot.
@@ -69,8 +72,8 @@ N_SCAL = 12
 class MomentumConfig:
     """The ``momentum_observer`` section. gain K [1/s]; margin: of the bound; hold [s]: a
     diagnosis is declared once the same one held this long; torque_bound (n,) [N m],
-    mass_error, force_rate (m,) [N/s]: its own declared uncertainty (default: the PI
-    observer's)."""
+    mass_error, force_rate (m,) [N/s], velocity_noise (n,) [rad/s]: its own declared
+    uncertainty (default: the PI observer's)."""
 
     gain: float
     margin: float
@@ -78,6 +81,7 @@ class MomentumConfig:
     torque_bound: np.ndarray
     mass_error: float
     force_rate: np.ndarray
+    velocity_noise: np.ndarray | None = None  # (n,) [rad/s] amplitude; None: zero
 
 
 class MomentumParams(NamedTuple):
@@ -90,6 +94,8 @@ class MomentumParams(NamedTuple):
     torque_bound: np.ndarray  # (n,) [N m]
     mass_error: float
     force_rate: np.ndarray  # (m,) [N/s]
+    velocity_noise: np.ndarray  # (n,) [rad/s]: the amplitude of the measured velocity's noise
+    damping: np.ndarray  # (n,) viscous friction F of the model [N m s/rad]
     links: np.ndarray  # (L,) int64: the joints whose links a contact may touch
 
 
@@ -101,6 +107,7 @@ class MomentumState(NamedTuple):
     jtf_prev: np.ndarray  # (n,) J^T f_measured
     r: np.ndarray  # (n,) [N m] the residual
     b: np.ndarray  # (n,) [N m] its bound
+    bf: np.ndarray  # (n,) [N m] the part of it through the filter
     p: np.ndarray  # (n,) scratch
     beta: np.ndarray  # (n,)
     jtf: np.ndarray  # (n,)
@@ -110,13 +117,13 @@ class MomentumState(NamedTuple):
 
 def parse_momentum(sec: Section, robot: Robot, default: tuple) -> MomentumConfig | None:
     """The ``momentum_observer`` section (absent: None). default: the PI observer's
-    (torque_bound, mass_error, force_rate)."""
+    (torque_bound, mass_error, force_rate, velocity_noise)."""
     if sec.data is None or not sec.data:
         sec.done()
         return None
     n, m = robot.nv, robot.m
     unc = sec.section("uncertainty", required=False)
-    tb, me, fr = default
+    tb, me, fr, vn = default
     cfg = MomentumConfig(
         gain=sec.number("gain", 100.0, positive=True),
         margin=sec.number("margin", 0.1, nonneg=True),
@@ -124,6 +131,7 @@ def parse_momentum(sec: Section, robot: Robot, default: tuple) -> MomentumConfig
         torque_bound=unc.vector("torque_bound", n, list(tb), nonneg=True),
         mass_error=unc.number("mass_error", float(me), nonneg=True),
         force_rate=unc.vector("force_rate", m, list(fr), nonneg=True),
+        velocity_noise=unc.vector("velocity_noise", n, list(vn), nonneg=True),
     )
     unc.done()
     sec.done()
@@ -147,7 +155,16 @@ def momentum_params(cfg: MomentumConfig | None, robot: Robot, dt: float) -> Mome
     n, m = robot.nv, robot.m
     if cfg is None:
         return MomentumParams(
-            False, 1.0, 0.0, 1, np.zeros(n), 0.0, np.zeros(m), np.zeros(0, dtype=np.int64)
+            False,
+            1.0,
+            0.0,
+            1,
+            np.zeros(n),
+            0.0,
+            np.zeros(m),
+            np.zeros(n),
+            np.zeros(n),
+            np.zeros(0, dtype=np.int64),
         )
     return MomentumParams(
         True,
@@ -157,6 +174,8 @@ def momentum_params(cfg: MomentumConfig | None, robot: Robot, dt: float) -> Mome
         np.array(cfg.torque_bound, dtype=float),
         float(cfg.mass_error),
         np.array(cfg.force_rate, dtype=float),
+        np.zeros(n) if cfg.velocity_noise is None else np.array(cfg.velocity_noise, dtype=float),
+        np.array(robot.damping, dtype=float),
         contact_candidates(robot),
     )
 
@@ -167,7 +186,7 @@ def new_momentum_state(n: int, m: int, links: int) -> MomentumState:
     scal[ALARM_TIME] = scal[LATCH_TIME] = math.nan
     scal[LATCH_LINK] = -1.0
     return MomentumState(
-        z(n), z(n), z(n), z(n), z(n), z(n), z(n), z(n), scal, new_discrimination_work(n, m)
+        z(n), z(n), z(n), z(n), z(n), z(n), z(n), z(n), z(n), scal, new_discrimination_work(n, m)
     )
 
 
@@ -201,7 +220,8 @@ def momentum_step(
     if first or sc[STARTED] == 0.0:
         for i in range(n):
             S.r[i] = 0.0
-            S.b[i] = P.torque_bound[i] + P.mass_error * (abs(T.g[i]) + abs(T.Ctv[i]))
+            S.bf[i] = P.torque_bound[i] + P.mass_error * (abs(T.g[i]) + abs(T.Ctv[i]))
+            S.b[i] = S.bf[i]
         sc[STARTED] = 1.0
     else:
         a = 1.0 - math.exp(-P.gain * h)
@@ -213,8 +233,16 @@ def momentum_step(
             eps = P.torque_bound[i] + P.mass_error * (abs(dp) / h + abs(T.g[i]) + abs(T.Ctv[i]))
             for k in range(m):
                 eps += abs(J[k, i]) * P.force_rate[k] * 0.5 * h
+            # a noise of amplitude sigma on v enters F v, and p = M v; the filter of its
+            # differences telescopes: at most 2 a |M_i.| sigma / h on r, not through b's filter
+            # (its effect on C^T v is of second order, left to the margin)
+            eps += P.damping[i] * P.velocity_noise[i]
+            noise = 0.0
+            for j in range(n):
+                noise += 2.0 * a * abs(M[i, j]) * P.velocity_noise[j] / h
             S.r[i] += a * (e - S.r[i])
-            S.b[i] += a * (eps - S.b[i])
+            S.bf[i] += a * (eps - S.bf[i])
+            S.b[i] = S.bf[i] + noise
             lim = (1.0 + P.margin) * S.b[i]
             ratio = max(ratio, abs(S.r[i]) / lim if lim > 0.0 else math.inf)
         sc[RATIO] = ratio

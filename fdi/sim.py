@@ -150,7 +150,9 @@ def build_run(
     lay = series.layout(nq, n, m)
     mo_cfg = cfg.momentum
     if ideal and mo_cfg is not None:  # told there is no uncertainty, like the PI observer
-        mo_cfg = dataclasses.replace(mo_cfg, torque_bound=np.zeros(n), mass_error=0.0)
+        mo_cfg = dataclasses.replace(
+            mo_cfg, torque_bound=np.zeros(n), mass_error=0.0, velocity_noise=np.zeros(n)
+        )
     momentum = momentum_params(mo_cfg, robot, float(dt))
     params = LoopParams(
         dt=float(dt),

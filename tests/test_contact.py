@@ -211,3 +211,18 @@ def test_the_streaming_observer_replays_the_loops_diagnosis():
     with pytest.raises(fdi.FdiError) as e:
         obs.update(0.5, s["q"][-1], s["v_measured"][-1], s["tau"][-1], s["f_measured"][-1])
     assert str(e.value) == f"t: got 0.5 after {float(s['t'][-1])!r}, expected increasing times [s]"
+
+
+def test_a_declared_velocity_noise_keeps_a_noisy_healthy_arm_quiet():
+    # white noise of 0.002 rad/s on the measured velocity, declared as its 4-sigma
+    # amplitude (seed 0): no diagnosis (largest ratio 0.39); undeclared, it crosses (1.18)
+    noisy = [
+        *SHORT,
+        "plant.velocity_noise_std=0.002",
+        "observer.uncertainty.velocity_noise=0.008",
+    ]
+    quiet = fdi.simulate(load_config(PANDA, noisy), "healthy")
+    assert quiet.summary.diagnosis == "none" and quiet.series["momentum_ratio"].max() < 1.0
+    undeclared = "momentum_observer={gain: 100.0, uncertainty: {velocity_noise: 0.0}}"
+    loud = fdi.simulate(load_config(PANDA, [*noisy, undeclared]), "healthy")
+    assert loud.series["momentum_ratio"].max() > 1.0
