@@ -181,6 +181,7 @@ def generate(
             window=DETECTION_WINDOW,
             max_bias=FAULT_MAX_SHARE * capacity,
             tolerance=0.05,
+            workers=1,  # one direction: a run per round, no threaded loop to load
         )[0]
     )
     warnings: list[str] = []
