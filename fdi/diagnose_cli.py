@@ -77,7 +77,15 @@ def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
             last[0] = done
 
     try:
-        d = diagnose(data, robot, setup.observer, setup.sensor, progress=progress, axis_names=names)
+        d = diagnose(
+            data,
+            robot,
+            setup.observer,
+            setup.sensor,
+            progress=progress,
+            axis_names=names,
+            momentum=setup.momentum,
+        )
     finally:
         if bar is not None:
             bar.close()
@@ -102,7 +110,8 @@ def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
         f"{data.source}: {s['samples']} samples over {s['duration']:.3f} s; detected: "
         f"{'yes' if s['detected'] else 'no'} ({det}); isolated: "
         f"{', '.join(s['isolated_axes']) or '-'}; w = [{w}] N; invalid samples "
-        f"{s['invalid_samples']}, gaps {s['gaps']}, sensor ok: {health}"
+        f"{s['invalid_samples']}, gaps {s['gaps']}, sensor ok: {health}; diagnosis: "
+        f"{s['diagnosis']}" + (f" ({s['contact_link']})" if s["contact_link"] else "")
     )
     if not d.completed:
         folder.publish()

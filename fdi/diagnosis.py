@@ -4,7 +4,9 @@
 1 kHz loop would: at row k the state and force of row k and the torque of row k - 1 (the
 torque applied over the period that ended at row k), the wrench converted to the task axes
 by the sensor model. Replaying a log that ``fdi-sim`` wrote reproduces the simulator's
-estimate and alarms bit for bit (tests/test_diagnose.py).
+estimate and alarms bit for bit (tests/test_diagnose.py). With a momentum observer, a
+``ContactObserver`` takes the same samples and the summary's ``diagnosis`` tells a sensor
+fault from a contact.
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from .contact_observer import ContactObserver
 from .log_schema import LogData
+from .momentum import DIAGNOSES, MomentumConfig
 from .observer import FaultObserver
 from .records import ObserverConfig
 from .robot import Robot
@@ -36,6 +40,16 @@ DIAGNOSIS_SERIES = {
     "valid": ("", "", "the sample was finite and taken"),
     "gap": ("", "", "the observer re-synchronised after a gap"),
     "sensor_ok": ("", "", "the sensor-health flag"),
+    "momentum_ratio": (
+        "",
+        "",
+        "the momentum observer's largest residual over its bound (0 without one)",
+    ),
+    "diagnosis": (
+        "",
+        "",
+        "this sample's diagnosis: 0 none, 1 sensor fault, 2 contact, 3 ambiguous",
+    ),
 }
 
 
@@ -62,13 +76,17 @@ def diagnose(
     *,
     progress: Callable[[int], None] | None = None,
     axis_names: list[str] | None = None,
+    momentum: MomentumConfig | None = None,
 ) -> Diagnosis:
     """Run the observer over ``log``; ``observer`` a config, or an observer to continue.
 
     progress: called with the number of samples done, every 1000 samples. A Ctrl-C stops
-    the run and returns what was done, with ``completed`` False.
+    the run and returns what was done, with ``completed`` False. momentum: a momentum
+    observer's config, run beside it to tell a sensor fault from a contact (docs/contact.md).
     """
     obs = observer if isinstance(observer, FaultObserver) else FaultObserver(robot, observer)
+    period = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 1.0e-3
+    contact = None if momentum is None else ContactObserver(robot, momentum, period)
     model = SensorModel(robot, sensor or SensorConfig())
     if tuple(log.columns) != tuple(model.columns):
         raise ValueError(f"log columns {log.columns} are not the sensor's {model.columns}")
@@ -87,6 +105,10 @@ def diagnose(
             rec["dead_zone"][k], rec["w"][k] = e.dead_zone, e.w
             rec["alarm"][k], rec["valid"][k] = e.alarm, e.valid
             rec["gap"][k], rec["sensor_ok"][k] = e.gap, e.sensor_ok
+            if contact is not None:
+                c = contact.update(log.t[k], q, log.v[k], log.tau[k - 1] if k else None, f)
+                rec["momentum_ratio"][k] = c.ratio
+                rec["diagnosis"][k] = DIAGNOSES.index(c.now)
             done = k + 1
             if progress is not None and done % 1000 == 0:
                 progress(done)
@@ -94,7 +116,21 @@ def diagnose(
         completed = False
     flags = ("alarm", "valid", "gap", "sensor_ok")
     series = {k: a[:done].astype(bool) if k in flags else a[:done] for k, a in rec.items()}
-    return Diagnosis(series, _summary(obs, series, log, axis_names, completed), completed)
+    summary = _summary(obs, series, log, axis_names, completed)
+    if contact is not None:
+        c = contact.estimate()
+        summary |= {
+            "diagnosis": c.diagnosis,
+            "diagnosis_time": c.diagnosis_time,
+            "contact_link": c.contact_link,
+        }
+    else:  # the paper's: every alarm is a sensor fault
+        summary |= {
+            "diagnosis": "sensor_fault" if obs.alarm else "none",
+            "diagnosis_time": obs.detection_time,
+            "contact_link": None,
+        }
+    return Diagnosis(series, summary, completed)
 
 
 def _summary(

@@ -14,6 +14,7 @@ from typing import NamedTuple
 from .config import apply_override, build_robot, parse_observer, read_config
 from .errors import ConfigError, FdiError
 from .log_schema import LogConfig
+from .momentum import MomentumConfig, parse_momentum
 from .records import ObserverConfig
 from .robot import Robot
 from .robot_spec import RobotSpec
@@ -30,10 +31,11 @@ class DiagnosisSetup(NamedTuple):
     observer: ObserverConfig
     sensor: SensorConfig
     log: LogConfig
+    momentum: MomentumConfig | None = None  # sensor fault or contact (docs/contact.md)
 
 
 # the top-level sections of a config: an observer-only one has the first four
-_OBSERVER_SECTIONS = ("robot", "observer", "sensor", "log")
+_OBSERVER_SECTIONS = ("robot", "observer", "sensor", "log", "momentum_observer")
 _EXPERIMENT_SECTIONS = (
     "plant",
     "controller",
@@ -44,6 +46,7 @@ _EXPERIMENT_SECTIONS = (
     "fault",
     "simulation",
     "output",
+    "contact",
 )
 
 
@@ -92,4 +95,10 @@ def load_diagnosis_config(
     except FdiError as exc:
         raise ConfigError(str(exc)) from None
     log = LogConfig.parse(top.section("log", required=False))
-    return DiagnosisSetup(robot, observer, sensor, log)
+    u = observer.uncertainty
+    momentum = parse_momentum(
+        top.section("momentum_observer", required=False),
+        robot,
+        (u.torque_bound, u.mass_error, u.force_rate, u.velocity_noise),
+    )
+    return DiagnosisSetup(robot, observer, sensor, log, momentum)

@@ -3,6 +3,7 @@ observer, and the diagnosis that tells a sensor fault from a contact (docs/conta
 
 from __future__ import annotations
 
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -10,6 +11,7 @@ import pinocchio as pin
 import pytest
 
 import fdi
+import fdi.cli
 from fdi import rigid_body as rbk
 from fdi.config import load_config
 from fdi.contact import contact_params
@@ -226,3 +228,33 @@ def test_a_declared_velocity_noise_keeps_a_noisy_healthy_arm_quiet():
     undeclared = "momentum_observer={gain: 100.0, uncertainty: {velocity_noise: 0.0}}"
     loud = fdi.simulate(load_config(PANDA, [*noisy, undeclared]), "healthy")
     assert loud.series["momentum_ratio"].max() > 1.0
+
+
+def test_fdi_diagnose_tells_the_contact_in_a_log(tmp_path, capsys):
+    # fdi-sim's log of a contact run through fdi-diagnose with the same config: the same
+    # diagnosis, time and link as the simulator; without the momentum observer, the paper's
+    # answer (the PI observer's alarm is a sensor fault)
+    from fdi.diagnose_cli import main as diagnose_main
+
+    touch = _contact("panda_link5", "[0.05, 0.0, 0.0]", "[0.0, 60.0, 0.0]")
+    sets = [f"--set={s}" for s in (*SHORT, touch)]
+    run = tmp_path / "run"
+    args = ["--robot", str(PANDA), "--out", str(run), "--no-plots", "--scenario", "healthy"]
+    assert fdi.cli.main([*args, *sets]) == 0
+    sim = json.loads((run / "summary.json").read_text())["scenarios"]["healthy"]
+    assert sim["diagnosis"] == "contact"
+    out = tmp_path / "diag"
+    log = str(run / "healthy.log.csv")
+    assert diagnose_main([log, "--config", str(PANDA), "--out", str(out), "--no-plots", *sets]) == 0
+    d = json.loads((out / "summary.json").read_text())
+    assert (d["diagnosis"], d["contact_link"]) == (sim["diagnosis"], sim["contact_link"])
+    assert d["diagnosis_time"] == pytest.approx(sim["diagnosis_time"], abs=1e-9)
+    assert (
+        capsys.readouterr()
+        .out.splitlines()[-2]
+        .endswith(f"diagnosis: contact ({sim['contact_link']})")
+    )
+    plain = tmp_path / "plain"
+    assert diagnose_main([log, "--config", str(PANDA), "--out", str(plain), "--no-plots"]) == 0
+    p = json.loads((plain / "summary.json").read_text())
+    assert p["diagnosis"] == ("sensor_fault" if p["detected"] else "none")
