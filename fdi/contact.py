@@ -65,6 +65,11 @@ def parse_contact(sec: Section, robot: Robot) -> Contact | None:
     if not model.existFrame(link):
         bodies = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
         raise ConfigError(f"{sec.key('link')}: no frame {link!r} in the model; bodies: {bodies}")
+    if model.frames[model.getFrameId(link)].parentJoint == 0:
+        raise ConfigError(
+            f"{sec.key('link')}: {link!r} is moved by no joint of the arm (the base, or a part "
+            "locked with it): a push there reaches no joint"
+        )
     point = sec.vector("point", 3, broadcast=False) if sec.has("point") else np.zeros(3)
     raw = sec.raw("force")
     dims = Dims(n=robot.nv, m=3, nq=robot.nq)

@@ -178,6 +178,11 @@ def test_both_engines_give_the_same_momentum_observer():
             "contact.force: got [1.0, 0.0], expected a list of 3 numbers",
         ),
         (
+            "contact={link: panda_link0, force: [1.0, 0.0, 0.0], onset: 1.0}",
+            "contact.link: 'panda_link0' is moved by no joint of the arm (the base, or a part "
+            "locked with it): a push there reaches no joint",
+        ),
+        (
             "momentum_observer={gain: -1.0}",
             "momentum_observer.gain: got -1.0, expected a number > 0",
         ),
