@@ -244,7 +244,10 @@ def momentum_step(
             S.bf[i] += a * (eps - S.bf[i])
             S.b[i] = S.bf[i] + noise
             lim = (1.0 + P.margin) * S.b[i]
-            ratio = max(ratio, abs(S.r[i]) / lim if lim > 0.0 else math.inf)
+            if lim > 0.0:
+                ratio = max(ratio, abs(S.r[i]) / lim)
+            elif S.r[i] != 0.0:  # nothing declared on this joint, yet a residual
+                ratio = math.inf
         sc[RATIO] = ratio
         if ratio > 1.0 and sc[ALARM] == 0.0:
             sc[ALARM], sc[ALARM_TIME] = 1.0, t
