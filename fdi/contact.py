@@ -29,7 +29,14 @@ if TYPE_CHECKING:
     from .robot import Robot
     from .schema import Section
 
-__all__ = ["Contact", "ContactParams", "contact_force", "contact_params", "parse_contact"]
+__all__ = [
+    "Contact",
+    "ContactParams",
+    "contact_force",
+    "contact_params",
+    "no_contact",
+    "parse_contact",
+]
 
 
 @record
@@ -90,10 +97,15 @@ def parse_contact(sec: Section, robot: Robot) -> Contact | None:
     return Contact(str(link), point, force, onset, math.inf if duration is None else duration)
 
 
+def no_contact() -> ContactParams:
+    """The kernels' view of no contact (joint 0)."""
+    return ContactParams(0, np.zeros(3), 0, np.zeros(0), 0.0, 0.0)
+
+
 def contact_params(contact: Contact | None, robot: Robot) -> ContactParams:
     """The kernels' view of the contact on ``robot`` (the true arm)."""
     if contact is None:
-        return ContactParams(0, np.zeros(3), 0, np.zeros(0), 0.0, 0.0)
+        return no_contact()
     model = robot.model
     frame = model.frames[model.getFrameId(contact.link)]
     at = frame.placement.act(np.asarray(contact.point, dtype=float))  # in the joint's frame

@@ -120,13 +120,15 @@ class ContactObserver:
         return self.estimate(t)
 
     def estimate(self, t: float | None = None) -> ContactEstimate:
-        """The outputs of the last sample taken."""
+        """The outputs of the last sample taken, stamped t [s] (default: its own time; NaN
+        before any sample)."""
         S = self.state
         sc = S.scal
         diagnosis, when, link = outcome(S, self.robot)
         alarm = sc[ALARM] != 0.0
+        stamp = t if t is not None else (self._t if self._t is not None else math.nan)
         return ContactEstimate(
-            float(self._t if t is None and self._t is not None else (t or 0.0)),
+            float(stamp),
             S.r.copy(),
             S.b.copy(),
             float(sc[RATIO]),

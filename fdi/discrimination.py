@@ -54,6 +54,7 @@ class DiscriminationWork(NamedTuple):
     """Scratch for the tests (n joints, m task axes)."""
 
     x: np.ndarray  # (n,) the scaled residual
+    D: np.ndarray  # (n,) the scaling, 1 / ((1 + margin) b)
     A: np.ndarray  # (n, 6) a hypothesis' columns, scaled
     Q: np.ndarray  # (n, 6) their orthonormal basis
     Qw: np.ndarray  # (n, m) the wrist's
@@ -63,7 +64,7 @@ class DiscriminationWork(NamedTuple):
 
 def new_discrimination_work(n: int, m: int) -> DiscriminationWork:
     z = np.zeros
-    return DiscriminationWork(z(n), z((n, 6)), z((n, 6)), z((n, m)), z(n), z(n))
+    return DiscriminationWork(z(n), z(n), z((n, 6)), z((n, 6)), z((n, m)), z(n), z(n))
 
 
 @kernel
@@ -140,16 +141,15 @@ def discriminate(
     J (m, n) the wrist's Jacobian, Jj (nj - 1, 6, n) the joints', links (L,) the joints
     whose links a contact may touch."""
     n, m = residual.shape[0], J.shape[0]
-    x, A, Q, Qw, r, u = W.x, W.A, W.Q, W.Qw, W.r, W.u
-    for i in range(n):
+    x, D, A, Q, Qw, r, u = W.x, W.D, W.A, W.Q, W.Qw, W.r, W.u
+    for i in range(n):  # the scaling D, once: every hypothesis is scaled the same way
         s = (1.0 + margin) * bound[i]
-        x[i] = residual[i] / s if s > 0.0 else 0.0
+        D[i] = 1.0 / s if s > 0.0 else 0.0
+        x[i] = residual[i] * D[i]
     # the sensor: A = D J^T; keep its orthonormal basis in Qw
     for i in range(n):
-        s = (1.0 + margin) * bound[i]
-        d = 1.0 / s if s > 0.0 else 0.0
         for a in range(m):
-            A[i, a] = J[a, i] * d
+            A[i, a] = J[a, i] * D[i]
     kw = span_residual(A, m, x, Q, r)
     sensor_ok = misfit(Q, kw, r) <= 1.0
     for i in range(n):
@@ -160,10 +160,8 @@ def discriminate(
     for li in range(links.shape[0]):
         j = links[li]
         for i in range(n):
-            s = (1.0 + margin) * bound[i]
-            d = 1.0 / s if s > 0.0 else 0.0
             for c in range(6):
-                A[i, c] = Jj[j - 1, c, i] * d
+                A[i, c] = Jj[j - 1, c, i] * D[i]
         kj = span_residual(A, 6, x, Q, r)
         res = misfit(Q, kj, r)
         if res < best_res:

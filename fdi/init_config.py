@@ -92,23 +92,8 @@ def generate(
     """The config for the arm from ``base`` (default: the URDF's root) to ``tip``."""
     if Path(source).is_file():  # the config may be written anywhere: an absolute path
         source = str(Path(source).resolve())
+    _require_effort_limits(load_robot(source, ee_frame=tip, base=base, task="x"))
     extra: list[str] = []
-    whole = load_robot(source, ee_frame=tip, base=base, task="x")
-    effort = whole.effort_limits  # (n,) 0 where the URDF gives none
-    model = whole.model
-    missing = [
-        model.names[j]
-        for j in range(1, model.njoints)
-        if model.joints[j].nv
-        and not np.all(effort[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] > 0)
-    ]
-    if missing:
-        raise ModelError(
-            f"joint{'s' if len(missing) > 1 else ''} {', '.join(missing)} of the chain "
-            "ha" + ("ve" if len(missing) > 1 else "s") + " no effort limit in the URDF "
-            "(<limit effort=...> missing or 0): the declared friction, the posture's gravity "
-            "check and the fault's size are shares of it; give the URDF its effort limits"
-        )
     while True:
         probe = load_robot(source, ee_frame=tip, base=base, task="x", locked_joints=extra or None)
         m_task = task or _task_axes(probe, seed)
@@ -223,6 +208,25 @@ def generate(
         mdb,
         tuple(warnings),
     )
+
+
+def _require_effort_limits(robot: Robot) -> None:
+    """Every share fdi-init takes (friction, the posture's gravity check, the fault) is of
+    the joints' effort limits: a chain joint without one is refused, by name."""
+    model, effort = robot.model, robot.effort_limits  # (n,) 0 where the URDF gives none
+    missing = [
+        model.names[j]
+        for j in range(1, model.njoints)
+        if model.joints[j].nv
+        and not np.all(effort[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] > 0)
+    ]
+    if missing:
+        raise ModelError(
+            f"joint{'s' if len(missing) > 1 else ''} {', '.join(missing)} of the chain "
+            "ha" + ("ve" if len(missing) > 1 else "s") + " no effort limit in the URDF "
+            "(<limit effort=...> missing or 0): the declared friction, the posture's gravity "
+            "check and the fault's size are shares of it; give the URDF its effort limits"
+        )
 
 
 def _fault_fields(size: float, u: np.ndarray, rule: str) -> dict[str, str]:

@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._jit import as_array, kernel
-from .contact import ContactParams, contact_force, contact_params
+from .contact import ContactParams, contact_force, no_contact
 from .interaction import interaction_force
 from .records import PlantConfig
 from .rigid_body import (
@@ -135,7 +135,7 @@ def plant_params(
         1.0 / float(cfg.coulomb_velocity),
         bool(fpos.any() or fneg.any()),
         int(sub),
-        contact if contact is not None else contact_params(None, None),  # type: ignore[arg-type]
+        contact if contact is not None else no_contact(),
     )
 
 

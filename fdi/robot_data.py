@@ -131,6 +131,10 @@ _FLOATING = (
     "its arm rides a base that moves (legs or rotors), and fdi's plant has a fixed base: "
     "the body's motion would be missing from M, C and g"
 )
+_HAND = (
+    "a hand: four short fingers branching from a palm, no wrist sensor at a tip, and "
+    "inertias that break the triangle inequality"
+)
 _HUMANOID = (
     "a humanoid: its arms ride a torso carried by legs, and fdi's plant has a fixed base; "
     "a humanoid's arm standing still can be studied from the URDF with --base and --tip "
@@ -170,16 +174,8 @@ REFUSED: dict[str, Refusal] = {
         ("iris_description/robots/iris.urdf", "iris_description/robots/iris_simple.urdf"),
         "a quadrotor: its only joints are rotors (no effort limit), no arm",
     ),
-    "allegro_left": Refusal(
-        ("allegro_hand_description/urdf/allegro_left_hand.urdf",),
-        "a hand: four short fingers branching from a palm, no wrist sensor at a tip, and "
-        "inertias that break the triangle inequality",
-    ),
-    "allegro_right": Refusal(
-        ("allegro_hand_description/urdf/allegro_right_hand.urdf",),
-        "a hand: four short fingers branching from a palm, no wrist sensor at a tip, and "
-        "inertias that break the triangle inequality",
-    ),
+    "allegro_left": Refusal(("allegro_hand_description/urdf/allegro_left_hand.urdf",), _HAND),
+    "allegro_right": Refusal(("allegro_hand_description/urdf/allegro_right_hand.urdf",), _HAND),
     "talos": Refusal(
         (
             "talos_data/robots/talos_full_v2.urdf",

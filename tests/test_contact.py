@@ -14,7 +14,7 @@ import fdi
 import fdi.cli
 from fdi import rigid_body as rbk
 from fdi.config import load_config
-from fdi.contact import contact_params
+from fdi.contact import no_contact
 from fdi.plant import Plant, plant_params
 
 from .conftest import CONFIGS, random_states
@@ -36,9 +36,7 @@ def test_the_contact_torque_is_the_virtual_work_of_the_force(arm):
     joint = arm.model.frames[arm.frame_id].parentJoint
     point = np.array([0.03, -0.02, 0.05])  # [m] in the joint's frame
     # Plant.contact_torque reads only the contact of its parameters
-    ref = Plant(
-        arm, SimpleNamespace(contact=contact_params(None, arm)._replace(joint=joint, point=point))
-    )
+    ref = Plant(arm, SimpleNamespace(contact=no_contact()._replace(joint=joint, point=point)))
     force = np.array([3.0, -2.0, 5.0])  # [N]
     for q, _, _ in random_states(arm, 3, seed=7):
         rbk.kinematics(rb, work, q, terms)
@@ -77,7 +75,7 @@ def test_the_momentum_residual_is_the_filtered_contact_torque():
     plant = Plant(robot, plant_params(cfg.plant, robot.damping, ideal=True, substeps=1))
     joint = robot.model.getJointId("panda_joint4")
     plant.params = plant.params._replace(
-        contact=contact_params(None, robot)._replace(joint=joint, point=np.array(point))
+        contact=no_contact()._replace(joint=joint, point=np.array(point))
     )
     tau_c = np.array([plant.contact_torque(qk, np.array(force)) for qk in q])
     tau_c[t < 1.0] = 0.0
