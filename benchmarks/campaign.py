@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 import fdi
-from fdi.batch import simulate_batch
-from fdi.campaign_spec import load_campaign
+from fdi.campaign.spec import load_campaign
+from fdi.sim.batch import simulate_batch
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -26,8 +26,9 @@ from pathlib import Path
 import numpy as np
 
 import fdi
-from fdi.config import load_config, read_config
-from fdi.momentum import DIAGNOSES, contact_candidates, link_name
+from fdi.config.experiment import load_config
+from fdi.io.yaml import read_mapping_file as read_config
+from fdi.observers.momentum_params import DIAGNOSES, contact_candidates, link_name
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 ONSET, AFTER = 1.0, 0.8  # [s]

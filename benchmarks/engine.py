@@ -22,8 +22,9 @@ import numpy as np
 from floor import run_floor
 
 import fdi
-from fdi.batch import simulate_batch, vary
-from fdi.sim import build_run, execute
+from fdi.sim.batch import simulate_batch, vary
+from fdi.sim.scenarios import execute
+from fdi.sim.setup import build_run
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 import fdi
-from fdi.batch import simulate_batch, vary
-from fdi.interaction import Hand, Ramp, Sine, Tanh
+from fdi.sim.batch import simulate_batch, vary
+from fdi.world.interaction import Hand, Interaction, Ramp, Sine, Tanh
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -49,7 +49,7 @@ def force(cfg: fdi.Config, rng: np.random.Generator, i: int) -> fdi.Config:
     if kind == 0:
         f = rng.uniform(2.0, 10.0)
         a = min(A, 0.95 * L / (2 * math.pi * f))  # rate a 2 pi f <= L
-        inter: fdi.interaction.Interaction = Sine(a * direction, f)
+        inter: Interaction = Sine(a * direction, f)
     elif kind == 1:
         inter = Ramp(A * direction, rng.uniform(0.1, 0.5), A / (0.95 * L) * rng.uniform(1, 5))
     elif kind == 2:

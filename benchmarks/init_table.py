@@ -1,6 +1,6 @@
 """The acceptance table of fdi-init: for each arm, the generated config simulated as it is
 (no hand edits): detection delay, false alarms, accommodation's benefit, joint limits,
-and the null-space stiffness that fdi.gains.design_null_space chose.
+and the null-space stiffness that fdi.control.null_space.design_null_space chose.
 Run from benchmarks/ (the 3-DOF planar arm is written here by hand):
 
     python init_table.py [--out DIR] [--all]
@@ -16,8 +16,8 @@ import tempfile
 from pathlib import Path
 
 import fdi
-from fdi.init_config import generate
-from fdi.robot_data import ARMS, robot_data_dir
+from fdi.config.generate import generate
+from fdi.model.robot_data import ARMS, robot_data_dir
 
 PLANAR3 = """<?xml version="1.0"?>
 <robot name="planar3">
@@ -92,7 +92,7 @@ def main() -> None:
         fa = sum(x.summary.false_alarms for x in res.values())
         benefit = f.impedance_error_rms_after_fault / a.impedance_error_rms_after_fault
         limits = "/".join(str(res[s].summary.joint_limit_violations) for s in fdi.SCENARIOS)
-        from fdi.run_warnings import run_warnings
+        from fdi.sim.checks import run_warnings
 
         warns = run_warnings(cfg, cfg.robot.build(), res)
         print(

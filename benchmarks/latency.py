@@ -23,7 +23,7 @@ import numpy as np
 from floor import new_stream_state, stream_update
 
 import fdi
-from fdi._jit import entry_point
+from fdi.core.jit import entry_point
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 
 import fdi
-from fdi.config import load_config
+from fdi.config.experiment import load_config
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 

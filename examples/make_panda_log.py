@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 import fdi
+from fdi.model.sensor import WRENCH
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,7 +56,7 @@ def main() -> None:
         v=log.v[keep],
         tau=tau[keep],
         wrench=reading[keep],
-        columns=fdi.sensor.WRENCH,
+        columns=WRENCH,
     )
     path = fdi.write_log(ROOT / "examples" / "logs" / "panda_ft_fault.csv.gz", robot, out)
     print(

@@ -1,6 +1,6 @@
 """fdi: fault diagnosis and accommodation of force-sensor faults on robot manipulators.
 
-The names below are imported on first use (PEP 562), so ``import fdi.observer`` in a
+The names below are imported on first use (PEP 562), so ``import fdi.observers.pi_observer`` in a
 control loop loads the observer and what it needs, not the config or plotting layers.
 """
 
@@ -9,103 +9,125 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from . import _legacy
 from ._version import __version__
 
+_legacy.install()  # fdi 0.2's flat module paths, for one release
+
 if TYPE_CHECKING:
-    from .batch import simulate_batch, vary
-    from .campaign_spec import CampaignSpec, load_campaign
-    from .campaigns import CampaignResult, campaign
-    from .config import load_config
-    from .contact import Contact
-    from .contact_observer import ContactEstimate, ContactObserver
-    from .controller import ControlOutput, ImpedanceController, ImpedanceFilter
-    from .detectability import minimum_detectable_bias
-    from .diagnosis import Diagnosis, diagnose
-    from .errors import ConfigError, DesignError, FdiError, LogError, ModelError, SimulationError
-    from .gains import (
-        NullSpaceGains,
+    from .campaign.runner import CampaignResult, campaign
+    from .campaign.spec import CampaignSpec, load_campaign
+    from .config.diagnosis import DiagnosisSetup, load_diagnosis_config, load_observer_config
+    from .config.experiment import load_config
+    from .control.accommodation import AccommodationConfig
+    from .control.controller import ControllerConfig
+    from .control.impedance_controller import ControlOutput, ImpedanceController
+    from .control.impedance_filter import ImpedanceFilter
+    from .control.null_space import NullSpaceGains, design_null_space
+    from .control.potentials import QuadraticPotential, SaturatingPotential
+    from .control.trajectory import Reference
+    from .core.errors import (
+        ConfigError,
+        DesignError,
+        FdiError,
+        LogError,
+        ModelError,
+        SimulationError,
+    )
+    from .logs.diagnosis import Diagnosis, diagnose
+    from .logs.files import from_series, read_log, write_log
+    from .logs.rosbag import write_bag
+    from .logs.schema import LogConfig, LogData, total_torque
+    from .model.robot import Robot, Terms
+    from .model.sensor import SensorConfig, SensorModel
+    from .model.spec import RobotSpec, load_robot
+    from .observers.gains import (
         design_gamma,
         design_lambda,
-        design_null_space,
         estimation_sensitivity,
         implied_time_constants,
     )
-    from .log_schema import LogConfig, LogData, total_torque
-    from .logs import from_series, read_log, write_log
-    from .metrics import Summary
-    from .observer import Estimate, FaultObserver, Observer
-    from .observer_config import DiagnosisSetup, load_diagnosis_config, load_observer_config
-    from .plant import Plant
-    from .potentials import QuadraticPotential, SaturatingPotential
-    from .records import (
-        AccommodationConfig,
-        Config,
-        ControllerConfig,
-        ObserverConfig,
-        PlantConfig,
-        SimulationConfig,
-        StreamPolicy,
-    )
-    from .robot import Robot, Terms
-    from .robot_spec import RobotSpec, load_robot
-    from .rosbag import write_bag
-    from .sensor import SensorConfig, SensorModel
-    from .sim import ENGINES, SCENARIOS, RunResult, simulate, simulate_all
-    from .trajectory import Reference
+    from .observers.interface import Observer
+    from .observers.momentum_observer import ContactEstimate, ContactObserver
+    from .observers.pi_observer import Estimate, FaultObserver
+    from .observers.pi_params import ObserverConfig, StreamPolicy
+    from .sim.batch import simulate_batch, vary
+    from .sim.detectability import minimum_detectable_bias
+    from .sim.experiment import Config, SimulationConfig
+    from .sim.metrics import Summary
+    from .sim.run import RunResult
+    from .sim.scenarios import simulate, simulate_all
+    from .sim.setup import ENGINES, SCENARIOS
+    from .world.contact import Contact
+    from .world.pinocchio_plant import Plant
+    from .world.plant import PlantConfig
 
 # name -> the module of fdi that defines it
 _EXPORTS: dict[str, str] = {
-    **dict.fromkeys(["simulate_batch", "vary"], "batch"),
-    **dict.fromkeys(["CampaignSpec", "load_campaign"], "campaign_spec"),
-    **dict.fromkeys(["CampaignResult", "campaign"], "campaigns"),
-    **dict.fromkeys(["load_config"], "config"),
-    **dict.fromkeys(
-        ["DiagnosisSetup", "load_diagnosis_config", "load_observer_config"], "observer_config"
-    ),
-    **dict.fromkeys(["Diagnosis", "diagnose"], "diagnosis"),
-    **dict.fromkeys(["Contact"], "contact"),
-    **dict.fromkeys(["ContactEstimate", "ContactObserver"], "contact_observer"),
-    **dict.fromkeys(["minimum_detectable_bias"], "detectability"),
-    **dict.fromkeys(["ControlOutput", "ImpedanceController", "ImpedanceFilter"], "controller"),
-    **dict.fromkeys(
-        ["ConfigError", "DesignError", "FdiError", "LogError", "ModelError", "SimulationError"],
-        "errors",
-    ),
-    **dict.fromkeys(
-        [
-            "NullSpaceGains",
-            "design_gamma",
-            "design_lambda",
-            "design_null_space",
-            "estimation_sensitivity",
-            "implied_time_constants",
-        ],
-        "gains",
-    ),
-    **dict.fromkeys(["LogConfig", "LogData", "total_torque"], "log_schema"),
-    **dict.fromkeys(["from_series", "read_log", "write_log"], "logs"),
-    **dict.fromkeys(["Summary"], "metrics"),
-    **dict.fromkeys(["Estimate", "FaultObserver", "Observer"], "observer"),
-    **dict.fromkeys(["Plant"], "plant"),
-    **dict.fromkeys(["QuadraticPotential", "SaturatingPotential"], "potentials"),
-    **dict.fromkeys(
-        [
-            "AccommodationConfig",
-            "Config",
-            "ControllerConfig",
-            "ObserverConfig",
-            "PlantConfig",
-            "SimulationConfig",
-            "StreamPolicy",
-        ],
-        "records",
-    ),
-    **dict.fromkeys(["Robot", "Terms"], "robot"),
-    **dict.fromkeys(["RobotSpec", "load_robot"], "robot_spec"),
-    **dict.fromkeys(["write_bag"], "rosbag"),
-    **dict.fromkeys(["SensorConfig", "SensorModel"], "sensor"),
-    **dict.fromkeys(["ENGINES", "SCENARIOS", "RunResult", "simulate", "simulate_all"], "sim"),
-    **dict.fromkeys(["Reference"], "trajectory"),
+    "AccommodationConfig": "control.accommodation",
+    "CampaignResult": "campaign.runner",
+    "CampaignSpec": "campaign.spec",
+    "Config": "sim.experiment",
+    "ConfigError": "core.errors",
+    "Contact": "world.contact",
+    "ContactEstimate": "observers.momentum_observer",
+    "ContactObserver": "observers.momentum_observer",
+    "ControlOutput": "control.impedance_controller",
+    "ControllerConfig": "control.controller",
+    "DesignError": "core.errors",
+    "Diagnosis": "logs.diagnosis",
+    "DiagnosisSetup": "config.diagnosis",
+    "ENGINES": "sim.setup",
+    "Estimate": "observers.pi_observer",
+    "FaultObserver": "observers.pi_observer",
+    "FdiError": "core.errors",
+    "ImpedanceController": "control.impedance_controller",
+    "ImpedanceFilter": "control.impedance_filter",
+    "LogConfig": "logs.schema",
+    "LogData": "logs.schema",
+    "LogError": "core.errors",
+    "ModelError": "core.errors",
+    "NullSpaceGains": "control.null_space",
+    "Observer": "observers.interface",
+    "ObserverConfig": "observers.pi_params",
+    "Plant": "world.pinocchio_plant",
+    "PlantConfig": "world.plant",
+    "QuadraticPotential": "control.potentials",
+    "Reference": "control.trajectory",
+    "Robot": "model.robot",
+    "RobotSpec": "model.spec",
+    "RunResult": "sim.run",
+    "SCENARIOS": "sim.setup",
+    "SaturatingPotential": "control.potentials",
+    "SensorConfig": "model.sensor",
+    "SensorModel": "model.sensor",
+    "SimulationConfig": "sim.experiment",
+    "SimulationError": "core.errors",
+    "StreamPolicy": "observers.pi_params",
+    "Summary": "sim.metrics",
+    "Terms": "model.robot",
+    "campaign": "campaign.runner",
+    "design_gamma": "observers.gains",
+    "design_lambda": "observers.gains",
+    "design_null_space": "control.null_space",
+    "diagnose": "logs.diagnosis",
+    "estimation_sensitivity": "observers.gains",
+    "from_series": "logs.files",
+    "implied_time_constants": "observers.gains",
+    "load_campaign": "campaign.spec",
+    "load_config": "config.experiment",
+    "load_diagnosis_config": "config.diagnosis",
+    "load_observer_config": "config.diagnosis",
+    "load_robot": "model.spec",
+    "minimum_detectable_bias": "sim.detectability",
+    "read_log": "logs.files",
+    "simulate": "sim.scenarios",
+    "simulate_all": "sim.scenarios",
+    "simulate_batch": "sim.batch",
+    "total_torque": "logs.schema",
+    "vary": "sim.batch",
+    "write_bag": "logs.rosbag",
+    "write_log": "logs.files",
 }
 
 __all__ = [

@@ -50,3 +50,11 @@ def random_states(robot: fdi.Robot, count: int, seed: int) -> list[tuple[np.ndar
 def tangent_basis(robot: fdi.Robot) -> np.ndarray:
     """The unit tangent directions (nv, nv), one row per joint velocity coordinate."""
     return np.eye(robot.nv)
+
+
+def assert_close(
+    actual: object, desired: object, *, rtol: float, atol: float, err_msg: str = ""
+) -> None:
+    """|actual - desired| <= atol + rtol |desired| elementwise, both tolerances given: the
+    one comparison of the suite (numpy's own default rtol of 1e-7 is never implied)."""
+    np.testing.assert_allclose(actual, desired, rtol=rtol, atol=atol, err_msg=err_msg)

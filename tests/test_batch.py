@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 import fdi
-from fdi.batch import simulate_batch, vary
+from fdi.sim.batch import simulate_batch, vary
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 OVER = ["simulation.horizon=0.5", "fault.onset=0.25", "plant.force_noise_std=0.2"]
 
@@ -51,7 +51,7 @@ def test_vary_designs_the_gains_at_the_new_posture_as_a_config_load_does():
     varied = vary(base, q0=np.array(q))
     np.testing.assert_array_equal(varied.simulation.q0, loaded.simulation.q0)
     np.testing.assert_array_equal(varied.observer.Lambda, loaded.observer.Lambda)
-    np.testing.assert_allclose(varied.observer.Gamma, loaded.observer.Gamma, rtol=1e-13)
+    assert_close(varied.observer.Gamma, loaded.observer.Gamma, rtol=1e-13, atol=0.0)
     assert not np.allclose(varied.observer.Gamma, base.observer.Gamma)
 
 

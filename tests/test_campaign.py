@@ -19,11 +19,11 @@ import pytest
 from scipy.stats import binom
 
 import fdi
-from fdi.campaign_cli import main as campaign_main
-from fdi.campaign_report import percentiles, wilson
-from fdi.campaign_spec import load_campaign
-from fdi.campaigns import campaign
-from fdi.errors import ConfigError
+from fdi.campaign.report import percentiles, wilson
+from fdi.campaign.runner import campaign
+from fdi.campaign.spec import load_campaign
+from fdi.cli.campaign import main as campaign_main
+from fdi.core.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "configs" / "reyes_kelly.yaml"
@@ -311,7 +311,7 @@ def test_ctrl_c_keeps_the_finished_chunks_and_the_same_command_resumes(tmp_path)
     cmd = [
         sys.executable,
         "-m",
-        "fdi.campaign_cli",
+        "fdi.cli.campaign",
         str(spec),
         "--out",
         str(out),
@@ -375,7 +375,7 @@ def test_percentile_intervals_cover_the_true_percentile():
 
 def test_the_simulator_does_not_import_the_campaign_libraries():
     code = (
-        "import sys, fdi, fdi.sim, fdi.batch, fdi.cli; fdi.load_config; "
+        "import sys, fdi, fdi.sim, fdi.sim.batch, fdi.cli; fdi.load_config; "
         "print([m for m in ('dask', 'distributed', 'pyarrow', 'tqdm') if m in sys.modules])"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -384,7 +384,7 @@ def test_the_simulator_does_not_import_the_campaign_libraries():
 
 def test_without_the_campaign_extras_the_cli_says_what_to_install(tmp_path):
     code = (
-        "import sys; sys.modules['pyarrow'] = None; from fdi.campaign_cli import main; "
+        "import sys; sys.modules['pyarrow'] = None; from fdi.cli.campaign import main; "
         f"sys.exit(main([{str(tmp_path / 'x.yaml')!r}]))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -406,7 +406,7 @@ def test_the_shipped_campaigns_load(path):
 def test_the_plot_functions_draw_into_a_given_axes_and_return_handles():
     import matplotlib.pyplot as plt
 
-    from fdi.campaign_plots import plot_detectability_map, plot_histogram, plot_rate_vs_size
+    from fdi.campaign.figures import plot_detectability_map, plot_histogram, plot_rate_vs_size
 
     fig, axs = plt.subplots(1, 3)
     # (q1, q2) = (0, 0), (1, 0), (0, 1), (1, 1); no bias up to the maximum at (1, 0)

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi import cli
-from fdi.catalog import arm_report, list_arms
+from fdi.cli import robots as fdi_robots
+from fdi.cli.catalog import arm_report, list_arms
 
 from .conftest import URDF
 
 
 def test_list_names_every_table_arm(capsys):
-    assert cli.robots_main([]) == 0
+    assert fdi_robots.main([]) == 0
     out = capsys.readouterr().out
     for name in list_arms():
         assert name in out
@@ -55,14 +55,14 @@ def test_report_finds_the_problems_a_dynamics_user_needs_to_know(tmp_path):
 
 
 def test_unknown_arm_exits_2_with_one_line(capsys):
-    assert cli.robots_main(["pandaa"]) == 2
+    assert fdi_robots.main(["pandaa"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("fdi-robots: error: unknown example-robot-data robot 'pandaa'")
     assert len(err.strip().splitlines()) == 1
 
 
 def test_show_prints_limits_and_frames(capsys):
-    assert cli.robots_main(["ur5"]) == 0
+    assert fdi_robots.main(["ur5"]) == 0
     out = capsys.readouterr().out
     assert "nq = 6, nv = 6" in out and "shoulder_pan_joint" in out and "tool0" in out
     assert fdi.load_robot("ur5").ee_frame == "tool0"
@@ -89,7 +89,7 @@ def test_joints_are_shown_in_joint_vector_order_with_the_urdf_order(tmp_path, ca
         ("joint2", 1, 0),
     ]
     assert [fdi.load_robot(path, task="xy").model.names[i] for i in (1, 2)] == ["joint1", "joint2"]
-    assert cli.robots_main([str(path)]) == 0
+    assert fdi_robots.main([str(path)]) == 0
     out = capsys.readouterr().out
     assert "the URDF lists them in another order (its column 'urdf #')" in out
     rows = [
@@ -101,24 +101,23 @@ def test_joints_are_shown_in_joint_vector_order_with_the_urdf_order(tmp_path, ca
 def test_the_stiff_joint_check_matches_the_plants(capsys):
     # Kinova's wrist with 1 % Coulomb friction: the substeps fdi-sim's plant.substeps: auto
     # would take at the neutral posture
-    from fdi.plant import stiffness
-    from fdi.records import PlantConfig
+    from fdi.world.plant import PlantConfig, plant_stiffness
 
     rep = arm_report("kinova")
     robot = fdi.load_robot("kinova", task="x")
     fc = 0.01 * robot.model.effortLimit
     z = np.zeros(robot.nv)
     cfg = PlantConfig(fc, fc, 0.01, 1.0, np.zeros(1), z, 0)
-    assert rep.stiffness == stiffness(robot, cfg, robot.neutral(), 1.0e-3)
+    assert rep.stiffness == plant_stiffness(robot, cfg, robot.neutral(), 1.0e-3)
     assert rep.stiffness.substeps > 10 and rep.stiffness.joint.endswith("joint_6")
-    assert cli.robots_main(["kinova"]) == 0
+    assert fdi_robots.main(["kinova"]) == 0
     assert f"{rep.stiffness.substeps} RK4 substeps per 1 ms period" in capsys.readouterr().out
 
 
 def test_every_robot_of_example_robot_data_is_an_arm_by_name_or_refused_with_a_reason():
     # "every": checked against the URDFs installed, so a new example-robot-data release
     # with a robot neither table names fails here
-    from fdi.robot_data import ARMS, REFUSED, robot_data_dir
+    from fdi.model.robot_data import ARMS, REFUSED, robot_data_dir
 
     root = robot_data_dir()
     installed = {str(p.relative_to(root)) for p in root.rglob("*.urdf")}
@@ -144,7 +143,7 @@ def test_a_refused_robot_says_why():
         "example-robot-data robot 'anymal' is not loaded by name: a legged robot with no "
         "arm: nothing for a wrist force/torque sensor to diagnose"
     )
-    assert cli.robots_main(["so100"]) == 2
+    assert fdi_robots.main(["so100"]) == 2
 
 
 TWO_JOINTS = {

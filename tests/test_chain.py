@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi import cli
-from fdi.catalog import arm_report
-from fdi.posture import working_posture
-from fdi.robot_data import robot_data_dir
-from fdi.robot_spec import RobotSpec, chain_joints
-from fdi.schema import Section
+from fdi.cli import robots as fdi_robots
+from fdi.cli.catalog import arm_report
+from fdi.core.schema import Section
+from fdi.model.posture import working_posture
+from fdi.model.robot_data import robot_data_dir
+from fdi.model.spec import RobotSpec, chain_joints
+
+from .conftest import assert_close
 
 BAXTER = robot_data_dir() / "baxter_description/urdf/baxter.urdf"
 TALOS = robot_data_dir() / "talos_data/robots/talos_full_v2.urdf"
@@ -29,7 +31,7 @@ def test_the_chain_from_a_base_to_the_tip_is_the_arm():
     # the locked joints sit at their neutral value: the tip is where the whole robot puts it
     whole = fdi.load_robot(TALOS, ee_frame="gripper_left_base_link")
     q = whole.neutral()
-    np.testing.assert_allclose(talos.ee_position(talos.neutral()), whole.ee_position(q), atol=1e-12)
+    assert_close(talos.ee_position(talos.neutral()), whole.ee_position(q), rtol=0.0, atol=1e-12)
 
 
 def test_a_chain_that_does_not_hold_is_refused():
@@ -68,14 +70,14 @@ def test_the_working_posture_is_inside_the_limits_and_the_best_of_its_draws():
     assert p.sigma_min == pytest.approx(np.linalg.svd(robot.jacobian(p.q), compute_uv=False).min())
     effort = np.asarray(robot.model.effortLimit)
     assert np.all(np.abs(robot.gravity(p.q)) <= 0.5 * effort)
-    np.testing.assert_allclose(robot.integrate(robot.neutral(), p.angles), p.q, atol=1e-12)
+    assert_close(robot.integrate(robot.neutral(), p.angles), p.q, rtol=0.0, atol=1e-12)
     # more draws can only do better: the 300 are the first 300 of the 600
     assert working_posture(robot, samples=600, seed=3).sigma_min >= p.sigma_min
     assert p.sigma_min > 0.2  # [m]; the neutral posture has its elbow straight
 
 
 def test_fdi_robots_shows_the_chain_and_a_posture(capsys):
-    assert cli.robots_main([str(BAXTER), "--tip", "left_gripper", "--base", "left_arm_mount"]) == 0
+    assert fdi_robots.main([str(BAXTER), "--tip", "left_gripper", "--base", "left_arm_mount"]) == 0
     out = capsys.readouterr().out
     assert (
         f"chain from left_arm_mount to left_gripper: 7 joints ({', '.join(LEFT)}); 12 others locked"
@@ -93,7 +95,7 @@ def test_fdi_robots_shows_the_chain_and_a_posture(capsys):
         assert np.max(np.abs(J_k * f) / declared) == pytest.approx(1.0, rel=1e-12)
     line = ", ".join(f"{a} {f:.3g} N" for a, f in zip("xyz", rep.force_equivalent, strict=True))
     assert f"force equivalent there of the declared Coulomb friction, along {line}" in out
-    assert cli.robots_main([str(BAXTER), "--base", "left_arm_mount"]) == 2
+    assert fdi_robots.main([str(BAXTER), "--base", "left_arm_mount"]) == 2
     assert (
         capsys.readouterr().err.strip()
         == "fdi-robots: error: --base: needs --tip, the frame the chain runs to"

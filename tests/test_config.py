@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 import fdi
-from fdi.config import apply_override
+from fdi.io.yaml import apply_override
 
 from .conftest import CONFIGS
 

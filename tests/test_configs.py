@@ -8,14 +8,33 @@ import pytest
 
 import fdi
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, ROOT, assert_close
 
 ALL = sorted(CONFIGS.glob("*.yaml"))
 ARMS = [p for p in ALL if not p.stem.startswith("reyes_kelly")]
 
 
-def test_the_shipped_arms_are_there():
-    assert {p.stem for p in ARMS} >= {"panda", "ur5", "kinova", "z1"}
+# each shipped config: its arm (nq, nv, m) and the fault it injects, as docs/arms.md states
+SHIPPED = {
+    "reyes_kelly": ((2, 2, 2), [10.0, 8.0]),
+    "reyes_kelly_ideal": ((2, 2, 2), [10.0, 8.0]),
+    "panda": ((7, 7, 3), [20.0, 16.0, -12.0]),
+    "ur5": ((6, 6, 3), [10.0, 8.0, -6.0]),
+    "kinova": ((9, 6, 3), [8.0, 6.0, -5.0]),
+    "z1": ((6, 6, 3), [16.0, 12.0, -10.0]),
+}
+
+
+def test_each_shipped_config_builds_the_arm_and_fault_it_states():
+    assert {p.stem for p in ALL} == set(SHIPPED)
+    for path in ALL:
+        cfg = fdi.load_config(path)
+        robot = cfg.robot.build()
+        sizes, fault = SHIPPED[path.stem]
+        assert (robot.nq, robot.nv, robot.m) == sizes, path.stem
+        assert cfg.fault.kind == "bias" and cfg.fault.value.tolist() == fault, path.stem
+        text = (ROOT / "README.md").read_text()
+        assert f"configs/{path.name}" in text or f"`{path.name}`" in text, path.name
 
 
 @pytest.mark.parametrize("path", ALL, ids=lambda p: p.stem)
@@ -35,7 +54,7 @@ def test_estimate_converges_in_the_ideal_variant(path):
     assert s.false_alarms == 0
     assert len(s.isolated_axes) == cfg.m
     # within 2 % of the true bias one second after the onset
-    np.testing.assert_allclose(s.fault_estimate_final, cfg.fault.value, rtol=0.02)
+    assert_close(s.fault_estimate_final, cfg.fault.value, rtol=0.02, atol=0.0)
 
 
 @pytest.mark.parametrize("path", ARMS, ids=lambda p: p.stem)

@@ -11,13 +11,14 @@ import pinocchio as pin
 import pytest
 
 import fdi
-import fdi.cli
-from fdi import rigid_body as rbk
-from fdi.config import load_config
-from fdi.contact import no_contact
-from fdi.plant import Plant, plant_params
+from fdi.cli import sim as fdi_sim
+from fdi.config.experiment import load_config
+from fdi.model import rigid_body as rbk
+from fdi.world.contact import no_contact
+from fdi.world.pinocchio_plant import Plant
+from fdi.world.plant import plant_params
 
-from .conftest import CONFIGS, random_states
+from .conftest import CONFIGS, assert_close, random_states
 
 PANDA = CONFIGS / "panda.yaml"
 SHORT = ["simulation.horizon=1.5", "fault.onset=1.0", "momentum_observer={gain: 100.0}"]
@@ -42,7 +43,7 @@ def test_the_contact_torque_is_the_virtual_work_of_the_force(arm):
         rbk.kinematics(rb, work, q, terms)
         tau = np.zeros(arm.nv)
         rbk.point_force_torque(rb, work, joint, point, force, tau)
-        np.testing.assert_allclose(tau, ref.contact_torque(q, force), atol=1e-12)
+        assert_close(tau, ref.contact_torque(q, force), rtol=0.0, atol=1e-12)
         for i in range(arm.nv):
             dq = np.zeros(arm.nv)
             dq[i] = 1e-6
@@ -60,7 +61,7 @@ def test_the_joint_jacobians_are_pinocchios(arm):
     terms = rbk.new_terms(arm.nv, arm.m, arm.model.njoints - 1)
     for q, v, _ in random_states(arm, 3, seed=3):
         rbk.terms(rb, work, q, v, terms, True)
-        np.testing.assert_allclose(terms.Jj, arm.terms(q, v, joints=True).Jj, atol=1e-12)
+        assert_close(terms.Jj, arm.terms(q, v, joints=True).Jj, rtol=0.0, atol=1e-12)
 
 
 def test_the_momentum_residual_is_the_filtered_contact_torque():
@@ -114,8 +115,8 @@ def test_a_contact_is_reported_and_never_accommodated():
     cfg = load_config(PANDA, [*SHORT, "accommodation.activation=after_detection", touch])
     r = fdi.simulate(cfg, "healthy")
     assert r.summary.diagnosis == "contact"
-    assert r.summary.contact_link in ("panda_link4", "panda_link5")
-    assert r.summary.diagnosis_time - 1.0 < 0.05  # [s]
+    assert r.summary.contact_link == "panda_link5"
+    assert 0.0 <= r.summary.diagnosis_time - 1.0 < 0.05  # [s] after the onset, within 50 ms
     pi_alarm = fdi.simulate(cfg, "healthy").series["alarm"]
     assert pi_alarm.any()  # the paper's observer is fooled
     # even in the accommodated scenario with no sensor fault, nothing is subtracted
@@ -154,7 +155,7 @@ def test_both_engines_give_the_same_momentum_observer():
     a = fdi.simulate(cfg, "healthy", engine="reference")
     b = fdi.simulate(cfg, "healthy")
     for key in ("q", "momentum_residual", "momentum_ratio", "diagnosis"):
-        np.testing.assert_allclose(a.series[key], b.series[key], atol=1e-9, err_msg=key)
+        assert_close(a.series[key], b.series[key], rtol=0.0, atol=1e-9, err_msg=key)
     assert a.summary.diagnosis == b.summary.diagnosis
 
 
@@ -203,7 +204,7 @@ def test_the_streaming_observer_replays_the_loops_diagnosis():
     for k in range(len(s["t"])):
         tau = s["tau"][k - 1] if k else None
         est = obs.update(s["t"][k], s["q"][k], s["v_measured"][k], tau, s["f_measured"][k])
-        np.testing.assert_allclose(est.residual, s["momentum_residual"][k], atol=1e-9)
+        assert_close(est.residual, s["momentum_residual"][k], rtol=0.0, atol=1e-9)
     assert (est.diagnosis, est.diagnosis_time, est.contact_link) == (
         r.summary.diagnosis,
         r.summary.diagnosis_time,
@@ -237,13 +238,13 @@ def test_fdi_diagnose_tells_the_contact_in_a_log(tmp_path, capsys):
     # fdi-sim's log of a contact run through fdi-diagnose with the same config: the same
     # diagnosis, time and link as the simulator; without the momentum observer, the paper's
     # answer (the PI observer's alarm is a sensor fault)
-    from fdi.diagnose_cli import main as diagnose_main
+    from fdi.cli.diagnose import main as diagnose_main
 
     touch = _contact("panda_link5", "[0.05, 0.0, 0.0]", "[0.0, 60.0, 0.0]")
     sets = [f"--set={s}" for s in (*SHORT, touch)]
     run = tmp_path / "run"
     args = ["--robot", str(PANDA), "--out", str(run), "--no-plots", "--scenario", "healthy"]
-    assert fdi.cli.main([*args, *sets]) == 0
+    assert fdi_sim.main([*args, *sets]) == 0
     sim = json.loads((run / "summary.json").read_text())["scenarios"]["healthy"]
     assert sim["diagnosis"] == "contact"
     out = tmp_path / "diag"

@@ -7,11 +7,12 @@ import pytest
 from scipy.signal import cont2discrete
 
 import fdi
-from fdi.config import load_config
-from fdi.controller import ImpedanceController, ImpedanceFilter
-from fdi.trajectory import Reference
+from fdi.config.experiment import load_config
+from fdi.control.impedance_controller import ImpedanceController
+from fdi.control.impedance_filter import ImpedanceFilter
+from fdi.control.trajectory import Reference
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 IDEAL = CONFIGS / "reyes_kelly_ideal.yaml"
 
@@ -29,7 +30,7 @@ def test_objective_5_on_an_exact_model():
     wn = np.sqrt(kp / md)
     assert kv == pytest.approx(2 * md * wn)
     expected = 0.01 * (1 + wn * t) * np.exp(-wn * t)  # xi(0) = 0.01, xi'(0) = 0
-    np.testing.assert_allclose(xi, expected, atol=1e-4)  # the 1 ms torque hold: 1 % lag
+    assert_close(xi, expected, rtol=0.0, atol=1e-4)  # the 1 ms torque hold: 1 % lag
     # the sampled-data loop exactly: xi'' = -(kp xi_k + kv xi'_k) / md held over each period
     dt = cfg.simulation.dt
     gain = np.array([[kp, kv]]) / md
@@ -38,7 +39,7 @@ def test_objective_5_on_an_exact_model():
     for _ in t:
         sampled.append(z[0])
         z = step @ z
-    np.testing.assert_allclose(xi, sampled, atol=1e-6)  # M(q) moves within a period: 1e-4
+    assert_close(xi, sampled, rtol=0.0, atol=1e-6)  # M(q) moves within a period: 1e-4
     assert np.linalg.norm(r.series["xi_true"][-1]) < 1e-9
 
 
@@ -63,13 +64,13 @@ def test_impedance_filter_is_the_exact_zoh_discretisation():
     )
     B = np.vstack([np.zeros((2, 2)), np.linalg.inv(Md)])
     Ad, Bz, *_ = cont2discrete((A, B, np.eye(4), np.zeros((4, 2))), dt, method="zoh")
-    np.testing.assert_allclose(flt.Ad, Ad, atol=1e-12)
-    np.testing.assert_allclose(flt.Bz, Bz, atol=1e-14)
+    assert_close(flt.Ad, Ad, rtol=0.0, atol=1e-12)
+    assert_close(flt.Bz, Bz, rtol=0.0, atol=1e-14)
     f = np.array([30.0, -10.0])
     for _ in range(5000):
         flt.step(f)
-    np.testing.assert_allclose(flt.p, np.linalg.solve(Kd, f), rtol=1e-6)  # static gain Kd^-1
-    np.testing.assert_allclose(flt.ddp(f), 0.0, atol=1e-6)
+    assert_close(flt.p, np.linalg.solve(Kd, f), rtol=1e-6, atol=0.0)  # static gain Kd^-1
+    assert_close(flt.ddp(f), 0.0, rtol=0.0, atol=1e-6)
 
 
 def _controller(robot, assignments=()):
@@ -132,7 +133,7 @@ def test_redundant_arm_meets_the_task_and_the_null_space_leaves_it_alone():
         # the task acceleration is a of Eq. (10), whatever the null-space term does
         a = T.J @ qdd + T.Jdot_v
         expected = ref.ddp + np.linalg.solve(ctl_cfg.Md, ctl_cfg.Kp @ out.xi + ctl_cfg.Kv @ out.dxi)
-        np.testing.assert_allclose(a, expected, atol=1e-8)
+        assert_close(a, expected, rtol=0.0, atol=1e-8)
     # and the posture term does change the joint motion
     assert np.abs(results[0][0] - results[1][0]).max() > 1e-3
 

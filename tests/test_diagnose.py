@@ -13,13 +13,14 @@ import pinocchio as pin
 import pytest
 
 import fdi
-from fdi.config import load_config
-from fdi.diagnose_cli import main as diagnose_main
-from fdi.log_schema import LogConfig, from_table, to_table
-from fdi.logs import read_log, write_log
-from fdi.sensor import SensorConfig
+from fdi.cli.diagnose import main as diagnose_main
+from fdi.config.experiment import load_config
+from fdi.io.atomic import write_csv
+from fdi.logs.files import read_log, write_log
+from fdi.logs.schema import LogConfig, from_table, to_table
+from fdi.model.sensor import WRENCH, SensorConfig
 
-from .conftest import CONFIGS, ROOT
+from .conftest import CONFIGS, ROOT, assert_close
 
 CONFIG = CONFIGS / "reyes_kelly.yaml"
 COLUMNS = ("fx", "fy")
@@ -134,10 +135,10 @@ def test_torque_without_gravity_gets_gravity_back(run):
     g = np.stack([robot.gravity(q) for q in log.q])
     table = to_table(robot, log._replace(tau=log.tau - g))
     back = from_table(table, robot, COLUMNS, LogConfig(torque="without_gravity"), "franka")
-    np.testing.assert_allclose(back.tau, log.tau, rtol=0, atol=1e-12)
+    assert_close(back.tau, log.tau, rtol=0, atol=1e-12)
     d = fdi.diagnose(back, robot, cfg.observer)
     assert d.summary["detection_time"] == result.summary.detection_time
-    np.testing.assert_allclose(d.series["w"], result.series["w"], rtol=0, atol=1e-6)
+    assert_close(d.series["w"], result.series["w"], rtol=0, atol=1e-6)
 
 
 def test_a_reading_in_the_sensor_frame_gives_the_same_diagnosis(run):
@@ -168,12 +169,10 @@ def test_a_reading_in_the_sensor_frame_gives_the_same_diagnosis(run):
         m_s = -S.rotation.T @ np.cross(S.translation - E.translation, F) + np.cross(com, hold)
         reading[k] = -np.concatenate([f_s, m_s])  # on_sensor: the tool side's wrench
     sensor = SensorConfig(frame="ft", reports="wrench_on_sensor", tool_mass=mass, tool_com=com)
-    d = fdi.diagnose(
-        log._replace(wrench=reading, columns=fdi.sensor.WRENCH), robot, cfg.observer, sensor
-    )
-    np.testing.assert_allclose(d.series["f"], log.wrench, rtol=0, atol=1e-10)
+    d = fdi.diagnose(log._replace(wrench=reading, columns=WRENCH), robot, cfg.observer, sensor)
+    assert_close(d.series["f"], log.wrench, rtol=0, atol=1e-10)
     assert d.summary["detection_time"] == result.summary.detection_time
-    np.testing.assert_allclose(d.series["w"], result.series["w"], rtol=0, atol=1e-6)
+    assert_close(d.series["w"], result.series["w"], rtol=0, atol=1e-6)
 
 
 def test_fdi_sim_log_through_fdi_diagnose(run, tmp_path, capsys):
@@ -194,7 +193,7 @@ def test_fdi_sim_log_through_fdi_diagnose(run, tmp_path, capsys):
     table = to_table(robot, log)
     del table["v_joint1"]
     bad = tmp_path / "bad.csv"
-    fdi.results.write_csv(bad, table, list(table))
+    write_csv(bad, table, list(table))
     capsys.readouterr()
     assert diagnose_main([str(bad), "--config", str(CONFIG), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
@@ -226,8 +225,9 @@ def test_the_shipped_example_log_is_diagnosed_as_documented(tmp_path):
     )
     s = json.loads((out / "summary.json").read_text())
     assert s["detection_time"] == 2.0 and s["isolated_axes"] == ["x", "y", "z"]
-    w = [s["fault_estimate_final"][a] for a in "xyz"]
-    np.testing.assert_allclose(w, [24.14, 12.58, -13.34], atol=0.005)  # [N], as documented
+    w = s["fault_estimate_final"]
+    assert s["robot"]["axes"] == ["x", "y", "z"]
+    assert_close(w, [24.14, 12.58, -13.34], rtol=0.0, atol=0.005)  # [N], as documented
     assert s["invalid_samples"] == 3 and s["gaps"] == 0 and s["sensor_ok_final"]
     assert s["residual_ratio_max_before_alarm"] < 0.25
     for name in ("residual.png", "estimate.png", "alarm.png"):
@@ -235,7 +235,7 @@ def test_the_shipped_example_log_is_diagnosed_as_documented(tmp_path):
 
 
 def test_fdi_sim_writes_its_log(tmp_path):
-    from fdi.cli import main as sim_main
+    from fdi.cli.sim import main as sim_main
 
     out = tmp_path / "sim"
     args = ["--robot", str(CONFIG), "--out", str(out), "--scenario", "fault", "--no-plots"]
@@ -255,8 +255,8 @@ def test_fdi_sim_writes_its_log(tmp_path):
 
 
 def test_the_integrators_guide_lists_every_diagnosis_series():
-    from fdi.diagnosis import DIAGNOSIS_SERIES
+    from fdi.logs.diagnosis import DIAGNOSIS_SERIES
 
     text = (ROOT / "docs" / "integrators.md").read_text()
-    for name in DIAGNOSIS_SERIES:
-        assert f"`{name}`" in text, name
+    for s in DIAGNOSIS_SERIES:
+        assert f"`{s.name}`" in text, s.name

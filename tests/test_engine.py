@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi.series import SERIES
+from fdi.core.series import SERIES
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 SHORT = ["simulation.horizon=0.6", "fault.onset=0.3"]
 VARIANTS = {
@@ -52,7 +52,7 @@ def _same(a: fdi.RunResult, b: fdi.RunResult) -> None:
             np.testing.assert_array_equal(x, y, err_msg=s.name)
         else:
             scale = max(1.0, float(np.abs(y).max()))
-            np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * scale, err_msg=s.name)
+            assert_close(x, y, rtol=0, atol=1e-10 * scale, err_msg=s.name)
 
 
 @pytest.mark.parametrize(("name", "extra"), CASES, ids=lambda x: x if isinstance(x, str) else "")

@@ -12,7 +12,7 @@ import pinocchio as pin
 import pytest
 
 import fdi
-from fdi.robot_data import ARMS
+from fdi.model.robot_data import ARMS
 
 from .conftest import URDF
 
@@ -78,7 +78,7 @@ def test_malformed_task(task):
 
 
 def test_orientation_axes_follow_the_linear_ones():
-    from fdi.robot import parse_task
+    from fdi.model.robot import parse_task
 
     assert parse_task("xyzrpy") == (0, 1, 2, 3, 4, 5)
     assert parse_task("xyy") == (0, 1, 5)  # x, y and the rotation about z: planar pose
@@ -127,7 +127,7 @@ def test_every_bad_input_is_caught_as_an_fdi_error(tmp_path):
 
 
 def test_robot_data_is_found_in_both_packaging_states(tmp_path, monkeypatch):
-    from fdi import robot_data
+    from fdi.model import robot_data
 
     real = robot_data.robot_data_dir()
     assert (real / ARMS["panda"].urdf).is_file()
@@ -142,7 +142,7 @@ def test_robot_data_is_found_in_both_packaging_states(tmp_path, monkeypatch):
 def test_loaders_packaging_state_is_used_when_its_folder_exists(tmp_path, monkeypatch):
     import types
 
-    from fdi import robot_data
+    from fdi.model import robot_data
 
     data = tmp_path / "robots"
     (data / "ur_description").mkdir(parents=True)

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi.config import load_config
-from fdi.errors import DesignError
-from fdi.gains import design_null_space
-from fdi.init_cli import main as init_main
-from fdi.init_config import generate
+from fdi.cli.init import main as init_main
+from fdi.config.experiment import load_config
+from fdi.config.generate import generate
+from fdi.control.null_space import design_null_space
+from fdi.core.errors import DesignError
 
 from .conftest import ROOT
 
@@ -26,7 +26,7 @@ def test_the_generated_config_runs_on_the_first_try(tmp_path, capsys):
     text = out.read_text()
     for said in (
         "1 % of each joint's effort limit",
-        "fdi.gains.design_lambda at the posture",
+        "fdi.observers.gains.design_lambda at the posture",
         "10 force equivalents of the declared uncertainty",
         "is the stiffest",
     ):

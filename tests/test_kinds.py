@@ -10,17 +10,18 @@ import pytest
 import yaml
 
 import fdi
-from fdi.config import apply_override, parse_config
-from fdi.faults import FAULTS
-from fdi.interaction import INTERACTIONS
-from fdi.kinds import Dims
-from fdi.potentials import POTENTIALS
-from fdi.projection import PROJECTIONS
-from fdi.schema import Section
-from fdi.thresholds import THRESHOLDS
-from fdi.trajectory import TRAJECTORIES
+from fdi.config.experiment import parse_config
+from fdi.control.potentials import POTENTIALS
+from fdi.control.trajectory import TRAJECTORIES
+from fdi.core.kinds import Dims
+from fdi.core.schema import Section
+from fdi.io.yaml import apply_override
+from fdi.observers.projection import PROJECTIONS
+from fdi.observers.thresholds import THRESHOLDS
+from fdi.world.faults import FAULTS
+from fdi.world.interaction import INTERACTIONS
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 REGISTRIES = {
     "fault": FAULTS,
@@ -51,8 +52,9 @@ EXAMPLES = {
     ("observer.detection", "constant"): {"value": 0.05},
     ("observer.detection", "paper"): {"upsilon": 0.01},
     ("observer.detection", "bound"): {"floor": 1.0e-3},
-    ("observer.projection", "box"): {"lower": -20.0, "upper": 20.0},
-    ("observer.projection", "ball"): {"radius": 20.0},
+    # sets smaller than the fault [10, 8] N, so that the projection is what holds w
+    ("observer.projection", "box"): {"lower": -4.0, "upper": 4.0},
+    ("observer.projection", "ball"): {"radius": 4.0},
     ("controller.potential", "quadratic"): {},
     ("controller.potential", "saturating"): {"saturation": 0.02},
 }
@@ -110,20 +112,22 @@ def _check_fault(kind, s, cfg):
     np.testing.assert_array_equal(ft[before], 0.0)
     f = cfg.fault
     if kind == "bias":
-        np.testing.assert_allclose(ft[after], np.broadcast_to(f.value, ft[after].shape), atol=1e-12)
+        assert_close(ft[after], np.broadcast_to(f.value, ft[after].shape), rtol=0.0, atol=1e-12)
     elif kind == "drift":
         k = np.flatnonzero(np.isclose(t, 0.15))[0]  # halfway through the drift
-        np.testing.assert_allclose(ft[k], 0.5 * f.value, atol=1e-12)
-        np.testing.assert_allclose(ft[t >= 0.2], np.broadcast_to(f.value, ft[t >= 0.2].shape))
+        assert_close(ft[k], 0.5 * f.value, rtol=0.0, atol=1e-12)
+        assert_close(
+            ft[t >= 0.2], np.broadcast_to(f.value, ft[t >= 0.2].shape), rtol=1e-7, atol=0.0
+        )
     elif kind == "gain":
-        np.testing.assert_allclose(fm[after], 1.5 * fs[after], rtol=1e-12)
+        assert_close(fm[after], 1.5 * fs[after], rtol=1e-12, atol=0.0)
     elif kind == "stuck":
         np.testing.assert_array_equal(fm[after], np.broadcast_to(fs[after][0], fm[after].shape))
     elif kind == "spikes":
         hits = t[np.abs(ft).max(axis=1) > 0]
-        np.testing.assert_allclose(hits, [0.1, 0.15, 0.2, 0.25, 0.3], atol=1e-9)
+        assert_close(hits, [0.1, 0.15, 0.2, 0.25, 0.3], rtol=0.0, atol=1e-9)
     elif kind == "noise":
-        np.testing.assert_allclose(ft[after].std(axis=0), [2.0, 3.0], rtol=0.15)
+        assert_close(ft[after].std(axis=0), [2.0, 3.0], rtol=0.15, atol=0.0)
 
 
 def _check_interaction(kind, s, cfg):
@@ -138,14 +142,14 @@ def _check_interaction(kind, s, cfg):
         "sine": lambda: np.outer(np.sin(2 * np.pi * 3.0 * t), a),
     }
     if kind in expected:
-        np.testing.assert_allclose(f, expected[kind](), rtol=1e-12, atol=1e-12)
+        assert_close(f, expected[kind](), rtol=1e-12, atol=1e-12)
         return
     # the hand: f = K (p - anchor) + D dp, with the anchor offset from the start
     robot = cfg.robot.build()
     anchor = s["p"][0] + np.array([0.01, -0.02])
     for k in (0, 50, 150, 299):
         dp = robot.jacobian(s["q"][k]) @ s["v"][k]
-        np.testing.assert_allclose(f[k], 300.0 * (s["p"][k] - anchor) + 20.0 * dp, atol=1e-9)
+        assert_close(f[k], 300.0 * (s["p"][k] - anchor) + 20.0 * dp, rtol=0.0, atol=1e-9)
     assert np.abs(f).max() > 1.0  # the hand pulled
 
 
@@ -153,13 +157,13 @@ def _check_trajectory(kind, s, cfg):
     t, pd = s["t"], s["p_d"]
     p0 = s["p"][0]
     if kind == "hold":
-        np.testing.assert_allclose(pd, np.broadcast_to(p0 + [0.01, 0.0], pd.shape), atol=1e-15)
+        assert_close(pd, np.broadcast_to(p0 + [0.01, 0.0], pd.shape), rtol=0.0, atol=1e-15)
     elif kind == "sine":
         expected = p0 + np.outer(np.sin(2 * np.pi * t), [0.01, 0.005])
-        np.testing.assert_allclose(pd, expected, atol=1e-15)
+        assert_close(pd, expected, rtol=0.0, atol=1e-15)
     else:
         center = p0 + np.array([-0.02, 0.0])
-        np.testing.assert_allclose(np.linalg.norm(pd - center, axis=1), 0.02, atol=1e-15)
+        assert_close(np.linalg.norm(pd - center, axis=1), 0.02, rtol=0.0, atol=1e-15)
 
 
 def _check_threshold(kind, s, cfg):
@@ -175,12 +179,12 @@ def _check_threshold(kind, s, cfg):
 
 
 def _check_projection(kind, s, cfg):
+    # the estimate reaches the set's border and stays on it: without the projection it
+    # would go on towards the fault [10, 8] N (7.1 N within this horizon with a 20 N set)
     w = s["w"]
-    if kind == "box":
-        assert np.all(np.abs(w) <= 20.0)
-    else:
-        assert np.all(np.linalg.norm(w, axis=1) <= 20.0 * (1 + 1e-12))
-    assert np.abs(w).max() > 1.0  # the fault was being identified
+    size = np.abs(w).max(axis=1) if kind == "box" else np.linalg.norm(w, axis=1)
+    assert size.max() <= 4.0 * (1 + 1e-12)
+    assert_close(size[-1], 4.0, rtol=1e-12, atol=0.0)
 
 
 def _check_potential(kind, s, cfg):
@@ -191,9 +195,9 @@ def _check_potential(kind, s, cfg):
         assert pot.value(Kp, xi) > 0 and xi @ g > 0  # the conditions of Section 3
         e = 1e-7
         num = [(pot.value(Kp, xi + e * d) - pot.value(Kp, xi - e * d)) / (2 * e) for d in np.eye(2)]
-        np.testing.assert_allclose(num, g, rtol=1e-5, atol=1e-6)
+        assert_close(num, g, rtol=1e-5, atol=1e-6)
         if kind == "quadratic":
-            np.testing.assert_allclose(g, Kp @ xi, rtol=1e-14)
+            assert_close(g, Kp @ xi, rtol=1e-14, atol=0.0)
         else:
             assert np.all(np.abs(g) <= np.diag(Kp) * 0.02)  # bounded by k s per axis
     assert pot.value(Kp, np.zeros(2)) == 0.0
@@ -217,3 +221,58 @@ def test_runs_finite_and_meets_its_expectation(section, kind):
     for key in ("q", "v", "tau", "w", "residual", "threshold", "xi_true"):
         assert np.all(np.isfinite(r.series[key])), key
     CHECKS[section](kind, r.series, cfg)
+
+
+def _kernel_call(section: str, kind, code: int) -> np.ndarray:
+    """The concept's kernel once, on the kind's parameters, with ``code`` as its branch; the
+    output it wrote (after any fault's onset, in motion)."""
+    from fdi.control.potentials import potential_gradient
+    from fdi.control.trajectory import reference
+    from fdi.observers.projection import project
+    from fdi.observers.thresholds import threshold_advance, threshold_value
+    from fdi.world.faults import fault_reading
+    from fdi.world.interaction import interaction_force
+
+    m, t = 2, 0.2
+    p0, dp = np.array([0.3, -0.6]), np.array([0.05, -0.02])
+    out = np.zeros(m)
+    if section == "fault":
+        held, noise = np.zeros(m + 1), np.ones((1, m))
+        fault_reading(code, kind.params(), held, t, 1e-3, np.array([3.0, 4.0]), noise, 0, out)
+    elif section == "interaction":
+        interaction_force(code, kind.params(p0), t, p0 + 0.01, dp, out)
+    elif section == "trajectory":
+        d, dd, R = np.zeros(m), np.zeros(m), np.zeros((3, 3))
+        reference(code, kind.params(p0, np.eye(3), np.zeros((0, 2), int)), t, out, d, dd, R)
+        out = np.concatenate([out, d, dd])
+    elif section == "observer.detection":
+        eps, eta = np.full(4, 0.01), np.full(4, 0.5)
+        ones = np.full(4, 0.9)
+        threshold_advance(code, kind.params(), eps, eta, ones, 0.01 * ones, dp, 0.9, 0.01)
+        out = np.array([threshold_value(code, kind.params(), eps, np.zeros(4), eta, 1.0)])
+    elif section == "observer.projection":
+        out = np.array([30.0, -40.0])
+        project(code, kind.params(), out)
+    else:
+        potential_gradient(code, kind.params(np.diag([2.0, 3.0])), np.array([0.1, -0.05]), out)
+    return out
+
+
+@pytest.mark.parametrize("section", sorted(REGISTRIES))
+def test_every_kind_has_its_kernel_branch_and_no_other_code_has_one(section):
+    # dm_control's habit: no declaration without the code behind it. Each registered kind's
+    # code runs its branch (finite output); a code no kind has is refused by the kernel
+    reg = REGISTRIES[section]
+    kinds = {
+        cls.kind: reg.parse(
+            Section({"kind": cls.kind, **EXAMPLES[(section, cls.kind)]}, section), DIMS
+        )
+        for cls in reg
+    }
+    for name, kind in kinds.items():
+        out = _kernel_call(section, kind, kind.code)
+        assert np.all(np.isfinite(out)), (section, name)
+    unused = max(cls.code for cls in reg) + 1
+    some = next(iter(kinds.values()))
+    with pytest.raises(ValueError, match="unknown"):
+        _kernel_call(section, some, unused)

@@ -1,12 +1,21 @@
-"""The structure: one vocabulary below everything, no import circle, records that behave."""
+"""The structure: folders in one order, no import circle, a vocabulary below everything,
+records that behave.
+
+The folder rule (docs/architecture.md): each folder of ``fdi`` may import only the folders
+on the rows below it, and the folders of one row know nothing of each other (the world,
+the observers and the control meet only in the control loop, ``fdi.sim.loop``). Every
+import counts: at module level, inside a function, and for type checking only.
+"""
 
 from __future__ import annotations
 
 import ast
 import pickle
+import shutil
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,74 +26,169 @@ from .conftest import CONFIGS, ROOT
 
 PACKAGE = ROOT / "fdi"
 
-
-def _imports(path) -> set[str]:
-    """The fdi modules a module imports, at any depth of its code (lazy imports too)."""
-    tree = ast.parse(path.read_text())
-    out = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom):
-            if node.level == 1:
-                base = node.module or ""
-                if base:
-                    out.add(base.split(".")[0])
-                else:
-                    out.update(a.name for a in node.names)
-            elif (node.module or "").startswith("fdi."):
-                out.add(node.module.split(".")[1])
-        elif isinstance(node, ast.Import):
-            out.update(a.name.split(".")[1] for a in node.names if a.name.startswith("fdi."))
-    return out
+# bottom to top; a folder may import the folders of the rows below its own
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("core",),
+    ("io",),
+    ("model",),
+    ("world", "observers", "control"),
+    ("sim", "logs"),
+    ("config",),
+    ("figures",),
+    ("campaign",),
+    ("cli",),
+)
+# the root modules: the version is read by anything; the package's face and the old paths
+# of fdi 0.2 (read by the four package faces that took an old module's name) sit on top
+ANYWHERE = {"_version"}
+FACES_MAY_IMPORT = {"_legacy"}
 
 
-def test_no_import_circle_in_the_package():
-    graph = {
-        p.stem: _imports(p) & {q.stem for q in PACKAGE.glob("*.py")} for p in PACKAGE.glob("*.py")
-    }
-    graph.pop("__init__")
-    for deps in graph.values():
-        deps.discard("__init__")
+def _module_name(package: Path, path: Path) -> str:
+    parts = list(path.relative_to(package).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def module_graph(package: Path = PACKAGE) -> dict[str, set[str]]:
+    """module -> the fdi modules it imports (dotted from the package; '' is the package's
+    own __init__), from every import statement of its code."""
+    files = {_module_name(package, p): p for p in package.rglob("*.py")}
+    graph: dict[str, set[str]] = {}
+    for name, path in files.items():
+        here = name.split(".") if name else []
+        pkg = here if path.name == "__init__.py" else here[:-1]
+        out: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level:
+                base = pkg[: len(pkg) - (node.level - 1)]
+                mod = ".".join([*base, *([node.module] if node.module else [])])
+                for alias in node.names:
+                    sub = f"{mod}.{alias.name}" if mod else alias.name
+                    out.add(sub if sub in files else mod)
+            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("fdi."):
+                out.add(node.module.removeprefix("fdi."))
+            elif isinstance(node, ast.Import):
+                out.update(a.name.removeprefix("fdi.") for a in node.names if a.name[:4] == "fdi.")
+        graph[name] = {m for m in out if m in files and m != name}
+    return graph
+
+
+def _folder(module: str) -> str:
+    return module.split(".")[0] if "." in module else module
+
+
+def wrong_way_imports(graph: dict[str, set[str]]) -> list[str]:
+    """Every import that breaks the folder rule, as 'module -> module (why)'."""
+    row = {folder: i for i, folders in enumerate(LAYERS) for folder in folders}
+    bad = []
+    for mod, deps in sorted(graph.items()):
+        src = _folder(mod)
+        for dep in sorted(deps):
+            dst = _folder(dep)
+            if src == dst or dst in ANYWHERE:
+                continue
+            face = mod in ("", *row) and dst in FACES_MAY_IMPORT
+            if face or mod == "" or (mod == "_legacy" and dst in row):
+                continue
+            if src not in row or dst not in row:
+                bad.append(f"{mod} -> {dep} (a root module outside the rule)")
+            elif row[dst] >= row[src]:
+                why = "on the same row as" if row[dst] == row[src] else "above"
+                bad.append(f"fdi.{mod} -> fdi.{dep} ({dst} is {why} {src})")
+    return bad
+
+
+def import_circle(graph: dict[str, set[str]]) -> list[str] | None:
+    """The first import circle among the modules, or None."""
     state: dict[str, int] = {}
 
-    def visit(node: str, path: list[str]) -> None:
+    def visit(node: str, path: list[str]) -> list[str] | None:
         state[node] = 1
         for dep in sorted(graph.get(node, ())):
             if state.get(dep) == 1:
-                cycle = [*path[path.index(dep) :], dep] if dep in path else [node, dep]
-                pytest.fail("import circle: " + " -> ".join(cycle))
+                return [*path[path.index(dep) :], dep] if dep in path else [node, dep]
             if dep not in state:
-                visit(dep, [*path, dep])
+                found = visit(dep, [*path, dep])
+                if found:
+                    return found
         state[node] = 2
+        return None
 
     for node in sorted(graph):
         if node not in state:
-            visit(node, [node])
+            found = visit(node, [node])
+            if found:
+                return found
+    return None
 
 
-def _runtime_imports(name: str) -> set[str]:
-    tree = ast.parse((PACKAGE / f"{name}.py").read_text())
-    return {
-        n.module if isinstance(n, ast.ImportFrom) else n.names[0].name
-        for n in tree.body  # module level: what runs at import (TYPE_CHECKING is an If)
-        if isinstance(n, (ast.Import, ast.ImportFrom))
+def test_every_folder_imports_only_the_folders_below_it():
+    graph = module_graph()
+    assert {_folder(m) for m in graph} == {f for row in LAYERS for f in row} | {
+        "",
+        "_legacy",
+        "_version",
     }
+    assert wrong_way_imports(graph) == []
 
 
-def test_records_import_only_numpy():
-    allowed = {"__future__", "dataclasses", "collections.abc", "typing", "numpy"}
-    assert _runtime_imports("records") <= allowed | {"_record"}
-    assert _runtime_imports("_record") <= allowed
+def test_no_import_circle_in_the_package():
+    graph = module_graph()
+    graph.pop("")
+    assert import_circle(graph) is None
 
 
-@pytest.mark.parametrize("module", ["fdi.observer", "fdi.controller", "fdi.plant", "fdi.engine"])
+def test_the_rule_catches_a_planted_wrong_way_import(tmp_path):
+    # the rule can fail: a copy of the package where the error family imports the console
+    copy = tmp_path / "fdi"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    errors = copy / "core" / "errors.py"
+    errors.write_text(errors.read_text() + "\nfrom ..cli.console import log  # planted\n")
+    world = copy / "world" / "faults.py"
+    world.write_text(world.read_text() + "\nfrom ..observers import thresholds  # planted\n")
+    assert wrong_way_imports(module_graph(copy)) == [
+        "fdi.core.errors -> fdi.cli.console (cli is above core)",
+        "fdi.world.faults -> fdi.observers.thresholds (observers is on the same row as world)",
+    ]
+
+
+def test_the_vocabulary_imports_only_numpy_and_numba():
+    allowed = {"numpy", "numba", "typing_extensions"}  # the last for type checking only
+    stdlib = set(sys.stdlib_module_names)
+    for path in (PACKAGE / "core").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and not node.level
+                else []
+            )
+            for name in names:
+                top = name.split(".")[0]
+                assert top in stdlib or top in allowed, (path.name, name)
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        "fdi.observers.pi_observer",
+        "fdi.observers.momentum_observer",
+        "fdi.control.impedance_controller",
+        "fdi.world.plant",
+        "fdi.sim.compiled_engine",
+    ],
+)
 def test_the_numerical_core_does_not_import_the_config_layer(module):
     # numba itself imports PyYAML (to read its own optional .numba_config.yaml), so what is
     # checked is that none of fdi's YAML-reading modules is loaded
     code = f"import sys, {module}; print(sorted(m for m in sys.modules if m.startswith('fdi')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     loaded = eval(out.stdout)
-    for banned in ("fdi.config", "fdi.yamlio", "fdi.cli", "fdi.plots"):
-        assert banned not in loaded, (module, loaded)
+    for banned in ("fdi.config", "fdi.io.yaml", "fdi.cli", "fdi.figures", "fdi.campaign"):
+        assert not [m for m in loaded if m == banned or m.startswith(banned + ".")], loaded
 
 
 def test_records_compare_hash_and_stay_read_only_after_pickling():
@@ -107,15 +211,79 @@ def test_records_compare_hash_and_stay_read_only_after_pickling():
 
 
 def test_negative_zero_hashes_like_zero():
-    from fdi.faults import Bias
+    from fdi.world.faults import Bias
 
     assert Bias(0.0, np.array([0.0, -0.0])) == Bias(0.0, np.array([0.0, 0.0]))
     assert hash(Bias(0.0, np.array([0.0, -0.0]))) == hash(Bias(0.0, np.array([0.0, 0.0])))
 
 
 def test_records_do_not_freeze_the_callers_arrays():
-    from fdi.faults import Bias
+    from fdi.world.faults import Bias
 
     value = np.array([1.0, 2.0])
     Bias(0.0, value)
     value[0] = 3.0  # still the caller's, still writable
+
+
+def test_the_public_api_is_importable_by_name():
+    for name in fdi.__all__:
+        assert getattr(fdi, name) is not None, name
+    assert sorted(dir(fdi)) == sorted(fdi.__all__)
+
+
+@pytest.mark.parametrize(
+    ("old", "name", "new"),
+    [
+        ("fdi.records", "Config", "fdi.sim.experiment"),
+        ("fdi.records", "ObserverConfig", "fdi.observers.pi_params"),
+        ("fdi.observer", "FaultObserver", "fdi.observers.pi_observer"),
+        ("fdi.plant", "Plant", "fdi.world.pinocchio_plant"),
+        ("fdi.gains", "design_null_space", "fdi.control.null_space"),
+        ("fdi.engine", "advance", "fdi.sim.compiled_engine"),
+    ],
+)
+def test_an_old_module_path_still_imports_and_warns(old, name, new):
+    code = (
+        "import importlib, warnings; warnings.simplefilter('error'); "
+        f"m = importlib.import_module({old!r})"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 1 and "DeprecationWarning" in out.stderr, out.stderr
+    assert f"the module {old} is deprecated since fdi 0.3" in out.stderr
+    code = (
+        "import importlib, warnings; warnings.simplefilter('ignore'); "
+        f"m = importlib.import_module({old!r}); new = importlib.import_module({new!r}); "
+        f"assert getattr(m, {name!r}) is getattr(new, {name!r})"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_name_the_old_sim_module_had_is_read_from_the_package_and_warns():
+    import fdi.sim
+
+    with pytest.warns(DeprecationWarning, match=r"^fdi\.sim\.simulate is deprecated since fdi "):
+        assert fdi.sim.simulate is fdi.simulate
+    with pytest.raises(AttributeError, match=r"module 'fdi\.sim' has no attribute 'nothing'"):
+        fdi.sim.nothing  # noqa: B018
+
+
+def test_the_architecture_doc_is_drawn_from_the_code():
+    import re
+
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    # the rule table: the same rows as LAYERS, top row first
+    rows = re.findall(r"^\| (\d) \| ((?:`\w+`(?:, )?)+) \|", text, flags=re.M)
+    assert [tuple(re.findall(r"`(\w+)`", cells)) for _, cells in rows] == list(LAYERS[::-1])
+    # every arrow of the drawing is a folder import the code has
+    graph = module_graph()
+    imports = {(_folder(a), _folder(b)) for a, deps in graph.items() for b in deps}
+    drawing = text.split("```mermaid")[1].split("```")[0]
+    for src, targets in re.findall(r"^\s+(\w+) --> ([\w &]+)$", drawing, flags=re.M):
+        for dst in targets.split(" & "):
+            assert (src, dst.strip()) in imports, f"{src} --> {dst}"
+    # the rooms table names every module of every folder
+    rooms = dict(re.findall(r"^\| `(\w+)` \| (.+) \|$", text.split("## Rooms")[1], flags=re.M))
+    for folder in (f for row in LAYERS for f in row):
+        modules = {p.stem for p in (PACKAGE / folder).glob("*.py")} - {"__init__"}
+        named = set(re.findall(r"`(\w+)`", rooms[folder]))
+        assert modules <= named, (folder, sorted(modules - named))

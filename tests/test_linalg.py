@@ -6,7 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fdi.linalg import cho_inverse, cho_solve, cholesky, exp3, log3, matmul, solve, sym_eig_min
+from fdi.core.linalg import cho_inverse, cho_solve, cholesky, exp3, log3, matmul, solve, sym_eig_min
+
+from .conftest import assert_close
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 6, 7])
@@ -17,19 +19,19 @@ def test_cholesky_solve_inverse_and_eigenvalue(n):
         A = A @ A.T + 0.1 * np.eye(n)
         L = np.zeros((n, n))
         assert cholesky(A, L)
-        np.testing.assert_allclose(L, np.linalg.cholesky(A), rtol=0, atol=1e-13 * np.abs(A).max())
+        assert_close(L, np.linalg.cholesky(A), rtol=0, atol=1e-13 * np.abs(A).max())
         b = rng.normal(size=n)
         x = np.zeros(n)
         cho_solve(L, b, x)
-        np.testing.assert_allclose(A @ x, b, atol=1e-12 * np.abs(b).max() * np.linalg.cond(A))
+        assert_close(A @ x, b, rtol=0.0, atol=1e-12 * np.abs(b).max() * np.linalg.cond(A))
         inv = np.zeros((n, n))
         cho_inverse(L, inv)
-        np.testing.assert_allclose(inv @ A, np.eye(n), atol=1e-12 * np.linalg.cond(A))
+        assert_close(inv @ A, np.eye(n), rtol=0.0, atol=1e-12 * np.linalg.cond(A))
         np.testing.assert_array_equal(inv, inv.T)
         B = rng.normal(size=(n, n))
         y, work = np.zeros(n), np.zeros((n, n + 1))
         assert solve(B, b, y, work)
-        np.testing.assert_allclose(B @ y, b, atol=1e-11 * np.linalg.cond(B))
+        assert_close(B @ y, b, rtol=0.0, atol=1e-11 * np.linalg.cond(B))
         lo = sym_eig_min(A, np.zeros((n, n)))
         assert lo == pytest.approx(np.linalg.eigvalsh(A).min(), rel=1e-12, abs=1e-14)
 
@@ -41,7 +43,7 @@ def test_matmul_is_the_matrix_product(shape):
     A, B = rng.normal(size=(r, k)), rng.normal(size=(k, c))
     out = np.full((r, c), np.nan)
     matmul(A, B, out)
-    np.testing.assert_allclose(out, A @ B, rtol=0, atol=1e-14 * k)
+    assert_close(out, A @ B, rtol=0, atol=1e-14 * k)
 
 
 def test_cholesky_refuses_what_is_not_positive_definite():
@@ -61,7 +63,7 @@ def test_exp3_and_log3_agree_with_pinocchio_at_every_angle(theta):
         w = theta * axis / np.linalg.norm(axis)
         R = np.zeros((3, 3))
         exp3(w, R)
-        np.testing.assert_allclose(R, pin.exp3(w), rtol=0, atol=2e-15)
+        assert_close(R, pin.exp3(w), rtol=0, atol=2e-15)
         back = np.zeros(3)
         log3(pin.exp3(w), back)
-        np.testing.assert_allclose(back, w, rtol=0, atol=4e-15)
+        assert_close(back, w, rtol=0, atol=4e-15)

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi.config import load_config
+from fdi.config.experiment import load_config
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 IDEAL = CONFIGS / "reyes_kelly_ideal.yaml"
 REAL = CONFIGS / "reyes_kelly.yaml"
@@ -24,14 +24,14 @@ def test_observer_converges_without_uncertainty():
     s = fdi.simulate(cfg, "fault", ideal=True).summary
     assert s.detected and s.detection_delay <= 0.010
     assert s.identification_error_final < 0.02  # [N], of |[10, 8]| = 12.8 N
-    np.testing.assert_allclose(s.fault_estimate_final, [10.0, 8.0], rtol=2e-3)
+    assert_close(s.fault_estimate_final, [10.0, 8.0], rtol=2e-3, atol=0.0)
     assert s.false_alarms == 0
 
 
 def test_ungated_observer_also_converges_and_starts_at_zero():
     cfg = load_config(IDEAL, ["simulation.horizon=2.5", "fault.onset=0.5", "observer.gate=none"])
     r = fdi.simulate(cfg, "fault", ideal=True)
-    np.testing.assert_allclose(r.summary.fault_estimate_final, [10.0, 8.0], rtol=2e-3)
+    assert_close(r.summary.fault_estimate_final, [10.0, 8.0], rtol=2e-3, atol=0.0)
     before = r.series["t"] < 0.5
     # with no dead zone, w follows the sampling residual alone before the fault: < 0.1 %
     assert np.abs(r.series["w"][before]).max() < 0.01
@@ -227,7 +227,7 @@ def test_linear_part_is_exact_at_the_papers_lambda():
     _, e_ref = _continuous_reference(
         cfg.robot.build(), cfg.observer, s["q"], s["v"], s["tau"], s["f_measured"], DT
     )
-    np.testing.assert_allclose(s["residual"], np.linalg.norm(e_ref, axis=1), rtol=0, atol=1e-9)
+    assert_close(s["residual"], np.linalg.norm(e_ref, axis=1), rtol=0, atol=1e-9)
 
 
 def test_an_unfaulted_axis_stays_unisolated():
@@ -334,7 +334,7 @@ def test_observer_from_the_robot_and_observer_sections_alone(tmp_path):
         path, ["observer.posture=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]"]
     )
     full = fdi.load_config(CONFIGS / "panda.yaml")
-    np.testing.assert_allclose(obs.cfg.Gamma, full.observer.Gamma, rtol=1e-12)
+    assert_close(obs.cfg.Gamma, full.observer.Gamma, rtol=1e-12, atol=0.0)
     np.testing.assert_array_equal(obs.cfg.Lambda, full.observer.Lambda)
     est = obs.update(0.0, full.simulation.q0, np.zeros(7), None, np.zeros(3))
     assert est.residual == 0.0 and not est.alarm

@@ -8,7 +8,7 @@ import pytest
 
 import fdi
 
-from .conftest import CONFIGS, random_states, tangent_basis
+from .conftest import CONFIGS, assert_close, random_states, tangent_basis
 
 EPS = 1e-6
 
@@ -29,7 +29,7 @@ def test_angular_jacobian_rows_match_finite_differences_of_the_rotation(posed):
     for q, _, _ in random_states(posed, 4, seed=21):
         J = posed.jacobian(q)
         for i, e in enumerate(tangent_basis(posed)):
-            np.testing.assert_allclose(_rotation_rate_fd(posed, q, e), J[3:, i], atol=1e-6)
+            assert_close(_rotation_rate_fd(posed, q, e), J[3:, i], rtol=0.0, atol=1e-6)
 
 
 def test_angular_jdot_v_matches_finite_differences(posed):
@@ -37,7 +37,7 @@ def test_angular_jdot_v_matches_finite_differences(posed):
         Jp = posed.jacobian(posed.integrate(q, v, EPS))
         Jm = posed.jacobian(posed.integrate(q, v, -EPS))
         expected = (Jp - Jm) / (2 * EPS) @ v
-        np.testing.assert_allclose(posed.jacobian_dot_v(q, v), expected, atol=1e-5)
+        assert_close(posed.jacobian_dot_v(q, v), expected, rtol=0.0, atol=1e-5)
 
 
 def test_task_error_is_the_log_map_of_the_rotation_error(posed):
@@ -51,8 +51,8 @@ def test_task_error_is_the_log_map_of_the_rotation_error(posed):
     ctrl = fdi.ImpedanceController(posed, _six(cfg.controller), 1e-3, q)
     zero = np.zeros(6)
     err = ctrl.step(q, np.zeros(posed.nv), T, fdi.Reference(p_d, zero, zero, R_d), zero, zero).error
-    np.testing.assert_allclose(err[:3], [0.01, -0.02, 0.03], atol=1e-12)
-    np.testing.assert_allclose(err[3:], delta, atol=1e-12)  # exact, not a small-angle guess
+    assert_close(err[:3], [0.01, -0.02, 0.03], rtol=0.0, atol=1e-12)
+    assert_close(err[3:], delta, rtol=0.0, atol=1e-12)  # exact, not a small-angle guess
 
 
 def _six(ctrl):
@@ -102,7 +102,7 @@ def test_objective_5_for_a_rotation_step_on_an_exact_model():
     for _ in r.series["t"]:
         sampled.append(z[0])
         z = step @ z
-    np.testing.assert_allclose(r.series["xi_true"][:, 5], sampled, atol=1e-4)  # 0.5 % of it
+    assert_close(r.series["xi_true"][:, 5], sampled, rtol=0.0, atol=1e-4)  # 0.5 % of it
     assert np.abs(r.series["xi_true"][-1]).max() < 1e-6
 
 
@@ -110,9 +110,7 @@ def test_wrench_bias_is_identified_on_a_six_axis_task():
     cfg = _pose_config(["simulation.horizon=2.0"])
     s = fdi.simulate(cfg, "accommodated", ideal=True).summary
     assert s.detected and s.detection_delay <= 0.005
-    np.testing.assert_allclose(
-        s.fault_estimate_final, [10.0, 8.0, -6.0, 1.0, -0.5, 0.5], rtol=0.02, atol=0.01
-    )
+    assert_close(s.fault_estimate_final, [10.0, 8.0, -6.0, 1.0, -0.5, 0.5], rtol=0.02, atol=0.01)
     assert {"x", "y", "z", "rx"} <= set(s.isolated_axes)
 
 

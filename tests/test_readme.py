@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from .conftest import ROOT
+from .conftest import ROOT, assert_close
 
 
 def test_readme_python_example_runs(monkeypatch, capsys):
@@ -34,17 +34,17 @@ def test_arms_worked_example_runs_and_gives_the_documented_numbers():
     robot, post, lam, G = ns["robot"], ns["post"], ns["lam"], ns["G"]
     n = robot.nv
     assert post.sigma_min == pytest.approx(0.322, abs=5e-4)
-    np.testing.assert_allclose(lam[n:], [300, 300, 1339, 1213, 300, 313], atol=1.0)  # as printed
+    assert_close(lam[n:], [300, 300, 1339, 1213, 300, 313], rtol=0.0, atol=1.0)  # as printed
     # the Lambda rule: lambda_i = minimum max(1, |b_i|^2 / median |b_j|^2), b_i rows of M^-1 J^T
     T = robot.terms(post.q, np.zeros(n))
     b2 = np.sum((T.Minv @ T.J.T) ** 2, axis=1)
-    np.testing.assert_allclose(lam[n:], 300.0 * np.maximum(1.0, b2 / np.median(b2)), rtol=1e-12)
+    assert_close(lam[n:], 300.0 * np.maximum(1.0, b2 / np.median(b2)), rtol=1e-12, atol=0.0)
     tc = ns["implied_time_constants"](robot, post.q, lam[n:], G)
     # Gamma = (S + rho s_max I)^-1 / tau shares S's eigenvectors: each direction settles with
     # tau (s_i + rho s_max) / s_i (tau = 0.01 s, rho = 0.05)
     s = np.linalg.eigvalsh(ns["estimation_sensitivity"](robot, post.q, lam[n:]))
-    np.testing.assert_allclose(tc, np.sort(0.01 * (s + 0.05 * s.max()) / s)[::-1], rtol=1e-9)
-    np.testing.assert_allclose(tc, [0.0109, 0.0107, 0.0105], atol=1e-4)  # as docs/arms.md says
+    assert_close(tc, np.sort(0.01 * (s + 0.05 * s.max()) / s)[::-1], rtol=1e-9, atol=0.0)
+    assert_close(tc, [0.0109, 0.0107, 0.0105], rtol=0.0, atol=1e-4)  # as docs/arms.md says
     tau_c, u = ns["tau_c"], ns["u"]
     f = robot.force_equivalent(post.q, tau_c, u)
     assert f == pytest.approx(2.69, abs=5e-3)

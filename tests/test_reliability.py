@@ -17,8 +17,10 @@ from pathlib import Path
 import pytest
 
 import fdi
-from fdi import cli, limits
-from fdi.run_folder import RunFolder
+from fdi.cli import robots as fdi_robots
+from fdi.cli import sim as cli
+from fdi.core import bounds as limits
+from fdi.io.run_folder import RunFolder
 
 from .conftest import CONFIGS, ROOT, URDF
 
@@ -194,7 +196,7 @@ def test_a_non_physical_arm_is_refused_at_load_and_by_fdi_robots(edit, message, 
     urdf.write_text(text)
     with pytest.raises(fdi.ModelError, match=re.escape(message)):
         fdi.load_robot(urdf, ee_frame="ee", task="xy")
-    assert cli.robots_main([str(urdf)]) == 2
+    assert fdi_robots.main([str(urdf)]) == 2
     assert _one_line(capsys).startswith(f"fdi-robots: error: {message}")
 
 
@@ -275,7 +277,7 @@ def test_an_interrupt_while_a_scenario_is_written_keeps_it_whole(tmp_path, monke
 
 
 def _command(*args: str) -> list[str]:
-    code = "import sys; from fdi._entry import sim; sys.argv[0] = 'fdi-sim'; sys.exit(sim())"
+    code = "import sys; from fdi.cli.entry import sim; sys.argv[0] = 'fdi-sim'; sys.exit(sim())"
     return [sys.executable, "-c", code, *args]
 
 
@@ -296,14 +298,14 @@ def test_a_signal_at_any_moment_is_one_line_and_its_exit_code(sig, code, delay, 
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == code, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) <= 2, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, err  # at most one
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".run.partial")]
 
 
 def test_an_interrupt_among_the_figures_keeps_the_run_and_lists_what_is_there(
     tmp_path, monkeypatch
 ):
-    import fdi.plots as plots
+    import fdi.figures.paper as plots
 
     real, calls = plots.save_png, []
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from .conftest import random_states
+from .conftest import assert_close, random_states
 
 G0 = 9.81
 L1 = L2 = 0.45
@@ -59,14 +59,14 @@ def test_physical_parameters_give_the_papers_coefficients():
 def test_dynamics_match_closed_form_exactly(reyes_kelly, seed):
     for q, v, _ in random_states(reyes_kelly, 25, seed):
         M, Cv, g, p, J, Jdv = closed_form(q, v, EXACT)
-        np.testing.assert_allclose(reyes_kelly.mass_matrix(q), M, rtol=0, atol=1e-10)
+        assert_close(reyes_kelly.mass_matrix(q), M, rtol=0, atol=1e-10)
         C = reyes_kelly.coriolis_matrix(q, v)
-        np.testing.assert_allclose(C @ v, Cv, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(reyes_kelly.gravity(q), g, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(reyes_kelly.viscous_friction(v), F * v, rtol=0, atol=1e-14)
-        np.testing.assert_allclose(reyes_kelly.ee_position(q), p, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(reyes_kelly.jacobian(q), J, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(reyes_kelly.jacobian_dot_v(q, v), Jdv, rtol=0, atol=1e-10)
+        assert_close(C @ v, Cv, rtol=0, atol=1e-10)
+        assert_close(reyes_kelly.gravity(q), g, rtol=0, atol=1e-10)
+        assert_close(reyes_kelly.viscous_friction(v), F * v, rtol=0, atol=1e-14)
+        assert_close(reyes_kelly.ee_position(q), p, rtol=0, atol=1e-12)
+        assert_close(reyes_kelly.jacobian(q), J, rtol=0, atol=1e-12)
+        assert_close(reyes_kelly.jacobian_dot_v(q, v), Jdv, rtol=0, atol=1e-10)
 
 
 def test_dynamics_match_papers_printed_coefficients(reyes_kelly):
@@ -94,12 +94,12 @@ def test_dynamics_match_papers_printed_coefficients(reyes_kelly):
 
 def test_hanging_down_is_the_singular_rest_position(reyes_kelly):
     q = np.zeros(2)
-    np.testing.assert_allclose(reyes_kelly.ee_position(q), [0.0, -0.9], atol=1e-12)
-    np.testing.assert_allclose(reyes_kelly.gravity(q), 0.0, atol=1e-12)
+    assert_close(reyes_kelly.ee_position(q), [0.0, -0.9], rtol=0.0, atol=1e-12)
+    assert_close(reyes_kelly.gravity(q), 0.0, rtol=0.0, atol=1e-12)
     assert np.linalg.matrix_rank(reyes_kelly.jacobian(q), tol=1e-9) == 1
     # a quarter turn of joint 1 lifts the arm to horizontal: gravity torque is maximal
     g = reyes_kelly.gravity(np.array([np.pi / 2, 0.0]))
-    np.testing.assert_allclose(g, [EXACT["g1"] + EXACT["g2"], EXACT["g2"]], atol=1e-10)
+    assert_close(g, [EXACT["g1"] + EXACT["g2"], EXACT["g2"]], rtol=0.0, atol=1e-10)
 
 
 def test_viscous_friction_comes_from_urdf_damping(reyes_kelly):

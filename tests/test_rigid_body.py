@@ -12,9 +12,9 @@ import pinocchio as pin
 import pytest
 
 import fdi
-from fdi import rigid_body as rbk
+from fdi.model import rigid_body as rbk
 
-from .conftest import CONFIGS, random_states
+from .conftest import CONFIGS, assert_close, random_states
 
 SHIPPED = sorted(p.stem for p in CONFIGS.glob("*.yaml") if p.stem != "reyes_kelly_ideal")
 TOL = 1e-12
@@ -58,9 +58,9 @@ def test_integrate_and_difference_match_pinocchio(shipped):
     q1, d = np.zeros(shipped.nq), np.zeros(shipped.nv)
     for q, v, _ in random_states(shipped, 20, seed=43):
         rbk.integrate(rb, q, v, 0.01, q1)
-        np.testing.assert_allclose(q1, pin.integrate(shipped.model, q, 0.01 * v), atol=1e-15)
+        assert_close(q1, pin.integrate(shipped.model, q, 0.01 * v), rtol=0.0, atol=1e-15)
         rbk.difference(rb, q, q1, d)
-        np.testing.assert_allclose(d, pin.difference(shipped.model, q, q1), atol=1e-15)
+        assert_close(d, pin.difference(shipped.model, q, q1), rtol=0.0, atol=1e-15)
 
 
 def test_ctv_is_the_coriolis_transpose_identity(shipped):
@@ -74,7 +74,7 @@ def test_ctv_is_the_coriolis_transpose_identity(shipped):
         Mm = shipped.mass_matrix(shipped.integrate(q, v, -eps))
         mdot_v = (Mp - Mm) @ v / (2 * eps)
         Cv = out.nle - out.g
-        np.testing.assert_allclose(out.Ctv, mdot_v - Cv, atol=1e-6 * max(1.0, np.abs(mdot_v).max()))
+        assert_close(out.Ctv, mdot_v - Cv, rtol=0.0, atol=1e-6 * max(1.0, np.abs(mdot_v).max()))
 
 
 def test_rotation_task_rows_and_prismatic_and_unaligned_joints(tmp_path):

@@ -1,4 +1,4 @@
-"""The warnings a run gives by itself (fdi.run_warnings): each fires on the case it names
+"""The warnings a run gives by itself (fdi.sim.checks): each fires on the case it names
 and stays silent on the shipped experiment."""
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi import cli
-from fdi.config import load_config
-from fdi.run_warnings import run_warnings
+from fdi.cli import sim as cli
+from fdi.config.experiment import load_config
+from fdi.sim.checks import run_warnings
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 REAL = CONFIGS / "reyes_kelly.yaml"
 SHORT = ["simulation.horizon=1.5", "fault.onset=0.5"]
@@ -54,7 +54,7 @@ def test_an_estimate_at_the_fault_sets_bound_is_said():
     cfg = load_config(REAL, [*SHORT, "observer.projection={kind: box, lower: -5.0, upper: 5.0}"])
     robot = cfg.robot.build()
     r = fdi.simulate(cfg, "fault")
-    np.testing.assert_allclose(r.summary.fault_estimate_final, [5.0, 5.0], atol=1e-9)
+    assert_close(r.summary.fault_estimate_final, [5.0, 5.0], rtol=0.0, atol=1e-9)
     lines = run_warnings(cfg, robot, {"fault": r})
     assert lines == [
         "fault: the estimate ends at the fault set's bound on x, y (observer.projection [-5, 5] "

@@ -10,11 +10,11 @@ import pinocchio as pin
 import pytest
 
 import fdi
-from fdi.errors import ConfigError, ModelError
-from fdi.schema import Section
-from fdi.sensor import SensorConfig, SensorModel
+from fdi.core.errors import ConfigError, ModelError
+from fdi.core.schema import Section
+from fdi.model.sensor import SensorConfig, SensorModel
 
-from .conftest import CONFIGS, URDF
+from .conftest import CONFIGS, URDF, assert_close
 
 L = 0.45  # link lengths of the paper's arm [m]
 OFFSET = 0.05  # the sensor sits this far from the end effector, along its +y [m]
@@ -50,7 +50,7 @@ def test_force_is_rotated_from_the_sensor_frame_to_the_world():
     f_s = np.array([3.0, -2.0, 0.5, 0.0, 0.0, 0.0])
     got = SensorModel(robot, _cfg()).to_task(Q, f_s)
     want = (_rz(PHI + math.pi / 2) @ f_s[:3])[:2]  # R_WS = Rz(phi) Rz(pi/2)
-    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert_close(got, want, rtol=0, atol=1e-12)
 
 
 def test_moment_is_moved_to_the_end_effector():
@@ -61,7 +61,7 @@ def test_moment_is_moved_to_the_end_effector():
     F = _rz(PHI + math.pi / 2) @ f_s[:3]
     r = _rz(PHI) @ np.array([0.0, OFFSET, 0.0])  # p_S - p_E in the world
     Mz = f_s[5] + (r[0] * F[1] - r[1] * F[0])
-    np.testing.assert_allclose(got, [F[1], Mz], rtol=0, atol=1e-12)
+    assert_close(got, [F[1], Mz], rtol=0, atol=1e-12)
 
 
 def test_tool_weight_and_tare_are_removed_and_the_sign_followed():
@@ -74,14 +74,14 @@ def test_tool_weight_and_tare_are_removed_and_the_sign_followed():
     by_arm = np.concatenate([hold, np.cross(com, hold)]) + tare  # a tool at rest, no contact
     for reports, reading in (("wrench_by_arm", by_arm), ("wrench_on_sensor", -by_arm + 2 * tare)):
         cfg = _cfg(reports=reports, tool_mass=mass, tool_com=com, tare=tare)
-        np.testing.assert_allclose(SensorModel(robot, cfg).to_task(Q, reading), 0.0, atol=1e-12)
+        assert_close(SensorModel(robot, cfg).to_task(Q, reading), 0.0, rtol=0.0, atol=1e-12)
     # a person's push on top: on_sensor reads the push h, fdi's f_ext is -h
     h = np.array([1.0, 2.0, 0.0, 0.0, 0.0, 0.0])
     cfg = _cfg(reports="wrench_on_sensor", tool_mass=mass, tool_com=com, tare=tare)
     got = SensorModel(robot, cfg).to_task(Q, -by_arm + 2 * tare + h)
     F = R @ -h[:3]
     r = _rz(PHI) @ np.array([0.0, OFFSET, 0.0])
-    np.testing.assert_allclose(got, [F[1], r[0] * F[1] - r[1] * F[0]], atol=1e-12)
+    assert_close(got, [F[1], r[0] * F[1] - r[1] * F[0]], rtol=0.0, atol=1e-12)
 
 
 def test_task_frame_is_the_identity():

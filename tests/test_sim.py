@@ -11,13 +11,15 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi import cli, sim
-from fdi.config import load_config
-from fdi.plots import FIGURES
-from fdi.results import atomic_write
-from fdi.series import SERIES
+from fdi.cli import sim as cli
+from fdi.config.experiment import load_config
+from fdi.core.series import SERIES
+from fdi.figures.paper import FIGURES
+from fdi.io.atomic import atomic_write
+from fdi.sim import scenarios as sim
+from fdi.world.plant import plant_params
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 REAL = CONFIGS / "reyes_kelly.yaml"
 IDEAL = CONFIGS / "reyes_kelly_ideal.yaml"
@@ -29,17 +31,17 @@ def test_plant_rk4_converges_with_substeps():
     for sub in (1, 16):
         cfg = load_config(REAL, ["simulation.horizon=1.0", f"plant.substeps={sub}"])
         finals.append(fdi.simulate(cfg, "healthy").series["q"][-1])
-    np.testing.assert_allclose(finals[0], finals[1], atol=1e-7)
+    assert_close(finals[0], finals[1], rtol=0.0, atol=1e-7)
 
 
 def test_the_stiffness_check_predicts_the_substeps_a_plant_needs():
     # Z1's wrist friction is stiff: the check asks for 17 substeps, and the result moves
     # with the step below that (2 substeps) but not above it (docs/arms.md)
-    from fdi.plant import stiffness
+    from fdi.world.plant import plant_stiffness
 
     cfg = load_config(CONFIGS / "z1.yaml", ["simulation.horizon=0.6", "fault.onset=0.3"])
     robot = cfg.robot.build()
-    st = stiffness(robot.with_mass_scale(1.05), cfg.plant, cfg.simulation.q0, 1e-3)
+    st = plant_stiffness(robot.with_mass_scale(1.05), cfg.plant, cfg.simulation.q0, 1e-3)
     assert st.joint == "joint6" and st.substeps == 17
     runs = {}
     for sub in (2, 17, 34):
@@ -63,17 +65,17 @@ def test_too_few_substeps_warn_in_one_line(caplog):
 def test_coulomb_friction_opposes_motion_with_the_papers_magnitudes():
     cfg = load_config(REAL)
     robot = cfg.robot.build()
-    plant = fdi.Plant(robot, fdi.plant.plant_params(cfg.plant, robot.damping))
+    plant = fdi.Plant(robot, plant_params(cfg.plant, robot.damping))
     viscous = robot.damping
-    np.testing.assert_allclose(
-        plant.friction(np.array([1.0, 1.0])) - viscous, [7.170, 1.734], rtol=1e-12
+    assert_close(
+        plant.friction(np.array([1.0, 1.0])) - viscous, [7.170, 1.734], rtol=1e-12, atol=0.0
     )
-    np.testing.assert_allclose(
-        plant.friction(np.array([-1.0, -1.0])) + viscous, [-8.049, -1.734], rtol=1e-12
+    assert_close(
+        plant.friction(np.array([-1.0, -1.0])) + viscous, [-8.049, -1.734], rtol=1e-12, atol=0.0
     )
     np.testing.assert_array_equal(plant.friction(np.zeros(2)), 0.0)
-    ideal = fdi.Plant(robot, fdi.plant.plant_params(cfg.plant, robot.damping, ideal=True))
-    np.testing.assert_allclose(ideal.friction(np.ones(2)), viscous, rtol=1e-15)
+    ideal = fdi.Plant(robot, plant_params(cfg.plant, robot.damping, ideal=True))
+    assert_close(ideal.friction(np.ones(2)), viscous, rtol=1e-15, atol=0.0)
 
 
 def test_the_hand_is_a_state_dependent_force_on_the_plant():
@@ -86,7 +88,7 @@ def test_the_hand_is_a_state_dependent_force_on_the_plant():
     r = fdi.simulate(load_config(IDEAL, over), "healthy", ideal=True)
     p, p0 = r.series["p"], r.series["p"][0]
     # Kd = 500 N/m against the hand's 500 N/m: the arm goes half way to the anchor
-    np.testing.assert_allclose(p[-1] - p0, [0.01, 0.0], atol=2e-4)
+    assert_close(p[-1] - p0, [0.01, 0.0], rtol=0.0, atol=2e-4)
 
 
 def test_every_output_and_figure_is_written(tmp_path, capsys):
@@ -184,6 +186,9 @@ def test_interrupted_run_keeps_what_finished(tmp_path, monkeypatch):
         ["--robot", str(REAL), "--out", str(out), "--no-plots", "--set", "simulation.horizon=2.5"]
     )
     assert rc == 130
+    # healthy: the compile trigger and two chunks of 2501 samples; fault: the trigger, one
+    # chunk, and the call that was interrupted; accommodated: never started
+    assert calls["n"] == 6
     summary = json.loads((out / "summary.json").read_text())
     assert summary["scenarios"]["healthy"]["completed"] is True
     assert summary["scenarios"]["fault"]["completed"] is False

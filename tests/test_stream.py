@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi.config import load_config
+from fdi.config.experiment import load_config
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, assert_close
 
 ONSET = 1.0  # [s]
 
@@ -71,7 +71,7 @@ def test_dropped_samples_keep_the_logs_clock(run):
     est = _feed(obs, log, rows)
     assert not any(e.gap for e in est) and all(e.valid for e in est)
     assert abs(obs.detection_time - result.summary.detection_time) <= 1.0e-3 + 1e-12
-    np.testing.assert_allclose(obs.w, result.series["w"][-1], atol=0.05)  # [N]
+    assert_close(obs.w, result.series["w"][-1], rtol=0.0, atol=0.05)  # [N]
 
 
 def test_a_gap_resynchronises_keeping_estimate_and_alarm(run):
@@ -207,3 +207,65 @@ def test_an_invalid_sample_after_a_gap_leaves_the_state_as_it_was(run):
     e = obs.update(log.t[k1], log.q[k1], log.v[k1], log.tau[k1 - 1], log.wrench[k1])
     assert e.valid and e.gap and e.residual == 0.0
     np.testing.assert_array_equal(e.w, saved["state.w"])
+
+
+def _contact_config():
+    from fdi.observers.momentum_params import MomentumConfig
+
+    cfg = load_config(CONFIGS / "reyes_kelly.yaml")
+    return MomentumConfig(gain=100.0, margin=0.1, hold=0.02, uncertainty=cfg.observer.uncertainty)
+
+
+def test_both_observers_meet_the_observer_interface(run):
+    cfg, robot, _, _ = run
+    pi = fdi.FaultObserver(robot, cfg.observer)
+    momentum = fdi.ContactObserver(robot, _contact_config())
+    for obs in (pi, momentum):
+        assert isinstance(obs, fdi.Observer)
+        assert (obs.n, obs.m) == (robot.nv, robot.m)
+
+
+def _same(x: object, y: object) -> bool:
+    """Equal bit for bit, NaN equal to NaN (an estimate's fields: arrays, floats, names)."""
+    if isinstance(x, (str, type(None))) or isinstance(y, (str, type(None))):
+        return x == y
+    return bool(np.array_equal(x, y, equal_nan=True))
+
+
+def test_reset_forgets_everything_and_a_replay_is_bit_for_bit_the_first(run):
+    cfg, robot, log, _ = run
+    rows = range(0, len(log.t), 2)  # every other sample: a 2 ms log, past the fault's onset
+    for make in (
+        lambda: fdi.FaultObserver(robot, cfg.observer),
+        lambda: fdi.ContactObserver(robot, _contact_config()),
+    ):
+        obs = make()
+        first = _feed(obs, log, rows)
+        assert first[-1].alarm  # the fault was seen: there is state to forget
+        obs.reset()
+        again = _feed(obs, log, rows)
+        fresh = _feed(make(), log, rows)
+        for a, b, c in zip(first, again, fresh, strict=True):
+            for x, y, z in zip(a, b, c, strict=True):
+                assert _same(x, y) and _same(y, z), (x, y, z)
+
+
+def test_a_copy_goes_on_exactly_as_the_original_and_apart_from_it(run):
+    cfg, robot, log, _ = run
+    obs = fdi.FaultObserver(robot, cfg.observer)
+    half = len(log.t) // 2
+    _feed(obs, log, range(half + 10))  # past the onset: an alarm and an estimate to carry
+    twin = obs.copy()
+    rest = range(half + 10, len(log.t))
+    prev = half + 9
+    for k in rest:
+        args = (log.t[k], log.q[k], log.v[k], log.tau[prev], log.wrench[k])
+        a, b = obs.update(*args), twin.update(*args)
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+        prev = k
+    # and it is its own: feeding the twin alone leaves the original where it was
+    before = obs.estimate()
+    twin.update(log.t[-1] + 1e-3, log.q[-1], log.v[-1], log.tau[-1], log.wrench[-1] + 50.0)
+    after = obs.estimate()
+    assert all(np.array_equal(x, y) for x, y in zip(before, after, strict=True))
+    assert not np.array_equal(twin.w, obs.w)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import fdi
-from fdi.batch import simulate_batch, vary
-from fdi.faults import Bias
-from fdi.interaction import Hand, Ramp, Sine, Tanh
+from fdi.sim.batch import simulate_batch, vary
+from fdi.world.faults import Bias
+from fdi.world.interaction import Hand, Ramp, Sine, Tanh
 
 from .conftest import CONFIGS
 

@@ -1,0 +1,231 @@
+"""Campaigns: many runs of one config over an operating envelope, on dask.distributed.
+
+A campaign (``fdi.campaign.spec``) is cut into chunks of runs; a chunk is one task
+(``fdi.campaign.chunks``): its configs are drawn on the worker, and its runs go through the
+compiled engine on the worker's one thread. With no scheduler address, a
+``LocalCluster`` is started on this machine's cores; with one, the chunks go to that
+cluster (its workers need this fdi version and the URDF files at the same paths).
+Finished chunks stream back and are written at once (``Store``), so Ctrl-C keeps them and
+a re-run resumes. A run that fails is a row with its error.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import logging
+import multiprocessing
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from .._version import __version__
+from ..core.errors import FdiError
+from ..io.atomic import write_json
+from .chunks import detect_chunk, error_text, run_chunk
+from .report import campaign_report
+from .spec import CampaignSpec, load_campaign
+from .store import Store
+
+__all__ = ["CampaignResult", "campaign", "finish"]
+
+log = logging.getLogger("fdi")
+# dask starts each local worker by importing the caller's script again ("spawn")
+MAIN_GUARD = (
+    'call fdi.campaign under `if __name__ == "__main__":` (each local worker process '
+    "starts by importing the script again)"
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignResult:
+    """out: the folder; report: report.json's content; complete: every chunk finished;
+    interrupted: Ctrl-C stopped it; chunks_run: the chunks this call executed (the others
+    were already done); timings
+    [s]: starting the cluster, the task phase (first submit to last result), stopping the
+    cluster, drawing the configs and simulating (summed over the workers), writing the
+    chunks (in the task phase), the final merge, report and figures, the wall time, and
+    the number of workers."""
+
+    out: Path
+    report: dict[str, Any]
+    complete: bool
+    interrupted: bool
+    chunks_run: int
+    timings: dict[str, float]
+
+
+@contextlib.contextmanager
+def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise FdiError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    n = workers or os.cpu_count() or 1
+    try:
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",  # no fixed port: clusters side by side
+            silence_logs=logging.ERROR,
+            # scipy's OpenBLAS busy-waits a second thread on tiny SVDs: one worker, one core
+            env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+        )
+    except RuntimeError as exc:  # a worker process that could not start
+        raise FdiError(
+            f"fdi.campaign: the local cluster did not start ({exc}); if this came from a "
+            f"script: {MAIN_GUARD}"
+        ) from None
+
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def _run_tasks(
+    client: Any,
+    spec: CampaignSpec,
+    store: Store,
+    todo: dict[str, list[int]],
+    progress: bool,
+    timings: dict[str, float],
+) -> tuple[bool, bool]:
+    """Submit the chunks and write each as it finishes: (every chunk kept, interrupted)."""
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    shared = client.scatter(spec, broadcast=True)
+    tag = spec.fingerprint[:10]
+    per = {"runs": len(spec.scenarios), "detect": 0}
+    if spec.detectability is not None:
+        per["detect"] = len(spec.detectability.directions)
+    futures = {}
+    total = 0
+    for kind, chunks in todo.items():
+        fn = run_chunk if kind == "runs" else detect_chunk
+        for c in chunks:
+            fut = client.submit(fn, shared, c, key=f"fdi-{kind}-{tag}-{c}", pure=False)
+            futures[fut] = (kind, c)
+            total += per[kind] * (len(spec.chunk_runs(c)) if kind == "runs" else 1)
+    complete, interrupted = True, False
+    bar = tqdm(total=total, unit="run", disable=not progress, smoothing=0.1, dynamic_ncols=True)
+    try:
+        for fut in as_completed(list(futures)):
+            kind, c = futures.pop(fut)
+            try:
+                out = fut.result()
+            except Exception as exc:  # the worker's process died, or a bug: resume retries
+                log.error(
+                    "fdi-campaign: %s chunk %d failed on its worker: %s", kind, c, error_text(exc)
+                )
+                complete = False
+                continue
+            if out["version"] != __version__:
+                log.error(
+                    "fdi-campaign: a worker runs fdi %s, this process %s; chunk %d not kept",
+                    out["version"],
+                    __version__,
+                    c,
+                )
+                complete = False
+                continue
+            t0 = time.perf_counter()
+            store.write_chunk(kind, c, out["rows"])
+            timings["write"] += time.perf_counter() - t0
+            timings["expand"] += out["expand"]
+            timings["simulate"] += out["simulate"]
+            bar.update(len(out["rows"]))
+    except KeyboardInterrupt:
+        for fut in futures:
+            fut.cancel()
+        complete, interrupted = False, True
+    finally:
+        bar.close()
+    return complete and not futures, interrupted
+
+
+def campaign(
+    spec: CampaignSpec | str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = False,
+    plots: bool = True,
+) -> CampaignResult:
+    """Run (or resume) a campaign into ``out``: runs.parquet, report.json, figures, and
+    detectability.parquet when the spec asks for a map. workers: local worker processes
+    (default: the cores); scheduler: the address of an existing dask cluster instead."""
+    start = time.perf_counter()
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        # this is a worker process importing the caller's unguarded script: stop it here,
+        # with the reason, instead of starting a cluster from inside a worker
+        raise FdiError(
+            f"fdi.campaign: called while a worker process was starting: from a script, {MAIN_GUARD}"
+        )
+    spec = spec if isinstance(spec, CampaignSpec) else load_campaign(spec)
+    if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
+        raise FdiError(f"workers: got {workers!r}, expected a positive integer")
+    store = Store(Path(out), spec)
+    store.open()
+    todo = {"runs": [c for c in range(spec.chunks) if c not in store.done("runs")]}
+    if spec.detectability is not None:
+        grid = next(v for v in spec.vary if v.key == "initial.q")
+        todo["detect"] = [p for p in range(len(grid.options)) if p not in store.done("detect")]
+    keys = ("cluster_start", "tasks", "cluster_stop", "expand", "simulate", "write", "finalize")
+    timings = dict.fromkeys(keys, 0.0)
+    n_workers = 0
+    complete, interrupted = True, False
+    ran = sum(len(v) for v in todo.values())
+    if ran:
+        t0 = time.perf_counter()
+        with _client(workers, scheduler) as client:
+            n_workers = len(client.scheduler_info()["workers"])
+            timings["cluster_start"] = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            complete, interrupted = _run_tasks(client, spec, store, todo, progress, timings)
+            t0 = time.perf_counter()
+            timings["tasks"] = t0 - t1
+        timings["cluster_stop"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    report = finish(store, complete, plots)
+    timings["finalize"] = time.perf_counter() - t0
+    timings["wall"] = time.perf_counter() - start
+    timings["workers"] = float(n_workers)
+    return CampaignResult(Path(out), report, report["complete"], interrupted, ran, timings)
+
+
+def finish(store: Store, complete: bool, plots: bool = True) -> dict[str, Any]:
+    """Merge the finished chunks, write report.json and the figures; the report."""
+    spec = store.spec
+    table = store.merge("runs", "runs.parquet")
+    rows = table.to_pylist() if table is not None else []
+    detect = None
+    if spec.detectability is not None:
+        dt = store.merge("detect", "detectability.parquet")
+        detect = dt.to_pylist() if dt is not None else []
+    done = len({r["run"] for r in rows}) == spec.runs
+    if detect is not None:
+        grid = next(v for v in spec.vary if v.key == "initial.q")
+        done = done and len({r["point"] for r in detect}) == len(grid.options)
+    report = campaign_report(rows, spec, complete=complete and done, detect=detect)
+    write_json(store.out / "report.json", report)
+    if plots and rows:
+        from .figures import campaign_figures
+
+        campaign_figures(rows, detect, spec, store.out / "figures")
+    return report

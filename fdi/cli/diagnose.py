@@ -1,0 +1,145 @@
+"""``fdi-diagnose``: a logged run of an arm through the observer. Exit codes: 0 success, 1
+runtime failure, 2 bad config, log or arguments, 130 interrupted (what was done is kept)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .._version import __version__
+from ..config.diagnosis import load_diagnosis_config
+from ..core.series import column_names
+from ..io.atomic import write_csv, write_json, write_npz
+from ..io.run_folder import RunFolder, deferred_signals
+from ..logs.diagnosis import DIAGNOSIS_SERIES, diagnose
+from ..logs.files import read_log
+from ..model.sensor import SensorModel
+from .console import Parser, console, guarded, log
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = Parser(
+        prog="fdi-diagnose",
+        description="Diagnose a logged run (CSV, Parquet or a ROS 2 bag): the observer over "
+        "every sample. Writes summary.json, the diagnosis series (.npz, .csv) and figures.",
+    )
+    p.add_argument("log", metavar="LOG", help="log file (.csv, .csv.gz, .parquet) or bag")
+    p.add_argument("--config", required=True, metavar="CONFIG", help="robot/observer YAML file")
+    p.add_argument("--out", metavar="DIR", help="output folder (default runs/<log name>)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key with a YAML value",
+    )
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--version", action="version", version=f"fdi {__version__}")
+    return p
+
+
+def _columns(names: list[str]) -> list[str]:
+    return column_names([], [], names, declared=DIAGNOSIS_SERIES)
+
+
+def run(args: argparse.Namespace) -> int:
+    stem = Path(args.log).name.split(".")[0]
+    out = Path(args.out or Path("runs") / f"diagnosis_{stem}")
+    with RunFolder(out) as folder:  # checked and locked before the log is read
+        return _diagnose_into(args, folder)
+
+
+def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
+    setup = load_diagnosis_config(args.config, args.set)
+    robot = setup.robot
+    model = SensorModel(robot, setup.sensor)
+    data = read_log(args.log, robot, model.columns, setup.log)
+    names = robot.axis_names
+    bar: Any = None
+    if not args.no_progress and len(data.t) >= 20_000 and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(data.t), unit="sample", file=sys.stderr, leave=False)
+    last = [0]
+
+    def progress(done: int) -> None:
+        if bar is not None:
+            bar.update(done - last[0])
+            last[0] = done
+
+    try:
+        d = diagnose(
+            data,
+            robot,
+            setup.observer,
+            setup.sensor,
+            progress=progress,
+            axis_names=names,
+            momentum=setup.momentum,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = {
+        "config": str(args.config),
+        "robot": robot.describe(),
+        "sensor_frame": setup.sensor.frame,
+        "fdi_version": __version__,
+        "overrides": list(args.set),
+        **d.summary,
+    }
+    with deferred_signals():
+        write_npz(folder.path("diagnosis.npz"), d.series)
+        write_csv(folder.path("diagnosis.csv"), d.series, _columns(names))
+        summary["files"] = folder.files()
+        write_json(folder.path("summary.json"), summary)
+    s = d.summary
+    det = "-" if s["detection_time"] is None else f"{s['detection_time']:.3f} s"
+    w = ", ".join(f"{a} {v:.2f}" for a, v in zip(names, s["fault_estimate_final"], strict=True))
+    health = "yes" if s["sensor_ok_final"] else "no"
+    print(
+        f"{data.source}: {s['samples']} samples over {s['duration']:.3f} s; detected: "
+        f"{'yes' if s['detected'] else 'no'} ({det}); isolated: "
+        f"{', '.join(s['isolated_axes']) or '-'}; w = [{w}] N; invalid samples "
+        f"{s['invalid_samples']}, gaps {s['gaps']}, sensor ok: {health}; diagnosis: "
+        f"{s['diagnosis']}" + (f" ({s['contact_link']})" if s["contact_link"] else "")
+    )
+    if not d.completed:
+        folder.publish()
+        log.warning(
+            "fdi-diagnose: interrupted; kept the %d samples done in %s", s["samples"], folder.out
+        )
+        raise KeyboardInterrupt
+    if not args.no_plots:
+        from ..figures.diagnosis import save_diagnosis
+
+        try:
+            save_diagnosis(d, folder.path(""), names)
+        finally:  # the figures are extras: an interrupt among them keeps the diagnosis
+            with deferred_signals():
+                summary["files"] = folder.files()
+                write_json(folder.path("summary.json"), summary)
+            folder.publish()
+    else:
+        folder.publish()
+    print(f"results in {folder.out}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    console()
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return guarded("fdi-diagnose", lambda: run(args))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""``fdi-init SOURCE --tip FRAME [--base FRAME] [--out arm.yaml]``: a commented experiment
+config for an arm (``fdi.config.generate``). Exit codes: 0 written, 2 bad arguments or arm."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from ..config.generate import generate, write
+from ..core.errors import FdiError
+from .console import Parser, console, guarded
+
+__all__ = ["main"]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    console()
+    p = Parser(
+        prog="fdi-init",
+        description="Write a complete, commented experiment config for an arm: the chain "
+        "from --base to --tip, a working posture, the declared model, the substeps, the "
+        "gains and a fault sized from the declared uncertainty (docs/arms.md).",
+    )
+    p.add_argument("source", help="URDF path or example-robot-data name")
+    p.add_argument("--tip", required=True, metavar="FRAME", help="the end-effector frame")
+    p.add_argument("--base", metavar="FRAME", help="on a whole robot, where the arm starts")
+    p.add_argument("--task", help="task axes (default: those the tip moves along)")
+    p.add_argument("--out", metavar="FILE", help="the config to write (default <arm>.yaml)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the posture search")
+    try:
+        args = p.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    # every failure here is the arm or the arguments given: bad input, exit 2
+    return guarded("fdi-init", lambda: _init(args), bad_input=(FdiError, OSError))
+
+
+def _init(args: argparse.Namespace) -> int:
+    result = generate(args.source, args.tip, args.base, args.task, args.seed)
+    out = Path(args.out or f"{result.robot.name}.yaml")
+    if out.exists() and out.is_dir():
+        raise FdiError(f"--out: {out} is a folder, expected a config file to write")
+    write(result, out)
+    for w in result.warnings:
+        print(f"fdi-init: warning: {w}", file=sys.stderr)
+    print(
+        f"{out}: {result.robot.name}, n = {result.robot.nv}, task {result.robot.task}, "
+        f"fault {result.fault.tolist()} N; run it with: fdi-sim --robot {out}"
+    )
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,92 @@
+"""The one decorator of fdi's compiled kernels.
+
+``kernel`` compiles with numba, caches the machine code beside the source (so later
+processes load it in about two seconds instead of compiling for a minute), releases the
+GIL, and switches off numba's reference counting. The kernels allocate nothing and write
+into arrays their callers own, so they need no reference counting; with it, every read of
+an array inside a record costs an atomic increment and decrement, which cost more than
+the arithmetic (3.1 against 1.7 us for the paper arm's model terms, measured here). A
+function that allocates and spreads work over threads (the batch driver) uses ``parallel``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+from typing import Any
+
+import numba
+import numpy as np
+from numba import njit
+
+__all__ = ["CACHE_DIR", "as_array", "entry_point", "kernel", "parallel", "source_digest"]
+
+
+PACKAGE = Path(__file__).resolve().parents[1]  # the fdi package: core/ is one level down
+
+
+def source_digest(package: Path = PACKAGE) -> str:
+    """A hash of every module of the package, in every subpackage, by path and content.
+
+    numba invalidates a cached function only when its own file changes, but a kernel
+    inlines kernels of other modules (and of other subpackages); keying the cache folder by
+    this hash makes any change to any module recompile everything.
+    """
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(b"\0")
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    """Where compiled kernels are cached: a folder per version of fdi's sources
+    (``source_digest``). The base is $FDI_CACHE_DIR, else $XDG_CACHE_HOME/fdi/numba
+    (~/.cache/fdi/numba); delete it to reclaim the space.
+    """
+    base = os.environ.get("FDI_CACHE_DIR")
+    if not base:
+        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = os.path.join(xdg, "fdi", "numba")
+    return os.path.join(base, source_digest())
+
+
+CACHE_DIR = _cache_dir()
+# read by numba when each kernel below is decorated, so it must be set before them
+numba.config.CACHE_DIR = CACHE_DIR  # type: ignore[attr-defined]  # set by numba at run time
+
+# _nrt is numba's private switch of its reference counting (checked on the pinned versions)
+kernel = njit(cache=True, nogil=True, _nrt=False)  # type: ignore[call-overload]
+parallel = njit(cache=True, nogil=True, parallel=True)
+
+
+def as_array(a: object, dtype: type = float) -> np.ndarray:
+    """``a`` as a C-contiguous, writable array: the one array type the kernels are built for.
+
+    Config arrays are read-only, and numba compiles a second version of every kernel for
+    read-only arrays; a copy is made only when the array is not already of the right kind.
+    """
+    x: np.ndarray = np.ascontiguousarray(a, dtype=dtype)
+    return x if x.flags.writeable else x.copy()
+
+
+def entry_point(dispatcher: Any, *args: object) -> Any:
+    """The compiled function for the types of ``args``, to call without numba's dispatch.
+
+    On every call, numba's dispatcher types each argument to pick the compiled version; for
+    records (NamedTuples of a few dozen arrays) that costs far more than the maths: the
+    observer's step took 12.5 us through the dispatcher against 1.3 us through its entry
+    point (the paper's arm, measured here). The entry point unboxes its arguments without
+    checking their types, so the caller must pass exactly the types of ``args`` every time
+    (``as_array`` arrays, Python floats and bools). Without numba compilation (the
+    NUMBA_DISABLE_JIT debugging switch) this is the Python function itself.
+    """
+    overloads = getattr(dispatcher, "overloads", None)
+    if overloads is None:
+        return dispatcher
+    sig = tuple(numba.typeof(a) for a in args)
+    if sig not in overloads:
+        dispatcher.compile(sig)
+    return overloads[sig].entry_point

@@ -1,0 +1,224 @@
+"""An output folder that holds one run as a whole, whatever happens while it is written.
+
+A run writes into a private folder beside its ``--out`` (``.<name>.partial-<hex>``), each
+file atomically, and publishes it at the end by renaming: a reader sees the previous run,
+or this one, never a mix (for the instant between the two renames, no folder). An
+interrupted run publishes what it finished, and its summary says so. A lock beside the
+folder (``.<name>.lock``, an advisory lock the system releases when the process dies) keeps
+a second run out; a run that was killed leaves only hidden leftovers, which the next run
+removes. A folder that holds anything but an earlier run of fdi is never replaced.
+
+``deferred_signals`` holds SIGINT and SIGTERM while a finished piece is written, so an
+interrupt lands between pieces; ``Interrupted`` is raised for SIGTERM as KeyboardInterrupt
+is for SIGINT. docs/reliability.md lists the guarantees.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import importlib.util
+import json
+import os
+import secrets
+import shutil
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+from types import FrameType
+
+from ..core.errors import FdiError
+
+# not POSIX: no lock, the rest holds
+fcntl = importlib.import_module("fcntl") if importlib.util.find_spec("fcntl") else None
+
+__all__ = [
+    "FolderError",
+    "Interrupted",
+    "RunFolder",
+    "deferred_signals",
+    "exit_code",
+    "terminate_as_interrupt",
+]
+
+
+class FolderError(FdiError):
+    """An output folder that cannot take a run: a file, unwritable, foreign, or in use."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM, raised where Python raises KeyboardInterrupt for SIGINT."""
+
+    signum = signal.SIGTERM
+
+
+_last_signal = [int(signal.SIGINT)]  # the signal behind the latest interrupt
+
+
+def exit_code(exc: BaseException) -> int:
+    """130 for SIGINT (Ctrl-C), 143 for SIGTERM: 128 + the signal's number (an interrupt
+    caught and raised again on the way keeps its signal)."""
+    return 128 + int(getattr(exc, "signum", None) or _last_signal[0])
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    _last_signal[0] = signum
+    raise Interrupted() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def terminate_as_interrupt() -> None:
+    """From now on SIGTERM raises ``Interrupted`` (a KeyboardInterrupt) in the main thread,
+    and both it and SIGINT are remembered for the exit code."""
+    with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
+        signal.signal(signal.SIGTERM, _interrupt)
+        signal.signal(signal.SIGINT, _interrupt)
+
+
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[None]:
+    """SIGINT and SIGTERM wait until the block is done, then act as they would have.
+
+    Python runs signal handlers in the main thread whichever thread the system delivered
+    the signal to, so a thread's signal mask would not defer them: the handlers are
+    swapped for one that notes the signal, and the noted one is acted on at the end.
+    """
+    noted: list[signal.Signals] = []
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    try:
+        old = {
+            s: signal.signal(s, lambda signum, frame: noted.append(signal.Signals(signum)))
+            for s in sigs
+        }
+    except ValueError:  # not the main thread: signals are not seen here anyway
+        yield
+        return
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        if noted:
+            handler = old[noted[0]]
+            if callable(handler):
+                handler(noted[0], None)
+            elif handler == signal.SIG_DFL:  # the default: the system's own action
+                signal.raise_signal(noted[0])
+
+
+def _is_fdi_run(folder: Path) -> bool:
+    """An earlier run of fdi: its summary.json says which fdi wrote it."""
+    try:
+        data = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and "fdi_version" in data
+
+
+class RunFolder:
+    """The output folder ``out`` of one run. Use as a context manager: entering checks the
+    folder, takes the lock and makes the private folder; ``path(name)`` is where a file of
+    the run is written; ``publish()`` puts the run in place; leaving without publishing
+    removes the private folder, and leaving releases the lock."""
+
+    def __init__(self, out: str | os.PathLike[str], what: str = "--out") -> None:
+        self.out = Path(out)
+        self.what = what
+        self._lock_fd: int | None = None
+        self.staging: Path | None = None
+
+    # -- checks --------------------------------------------------------------------------------
+    def check(self) -> None:
+        """Refuse, before anything is computed, a folder that cannot take the run."""
+        out, what = self.out, self.what
+        if out.is_symlink() and not out.exists():
+            raise FolderError(f"{what}: {out} is a broken symlink")
+        if out.exists() and not out.is_dir():
+            raise FolderError(f"{what}: {out} is a file, expected a folder (new or an fdi run's)")
+        if out.is_dir() and any(out.iterdir()) and not _is_fdi_run(out):
+            raise FolderError(
+                f"{what}: {out} holds files that are not a run of fdi; give a new or empty "
+                "folder (a run replaces the folder it writes)"
+            )
+        parent = out.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise FolderError(f"{what}: cannot make {parent}: {exc.strerror or exc}") from None
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise FolderError(f"{what}: {parent} is not writable")
+
+    def __enter__(self) -> RunFolder:
+        self.check()
+        self._lock()
+        self._remove_leftovers()
+        self.staging = self.out.parent / f".{self.out.name}.partial-{secrets.token_hex(4)}"
+        try:
+            self.staging.mkdir()
+        except OSError as exc:
+            self._unlock()
+            raise FolderError(f"{self.what}: cannot write in {self.out.parent}: {exc}") from None
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        with deferred_signals():
+            if self.staging is not None:
+                shutil.rmtree(self.staging, ignore_errors=True)
+                self.staging = None
+            self._unlock()
+
+    def _lock(self) -> None:
+        if fcntl is None:  # pragma: no cover
+            return
+        lock = self.out.parent / f".{self.out.name}.lock"
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.read(fd, 64).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise FolderError(
+                f"{self.what}: {self.out} is being written by another fdi run (process "
+                f"{holder}); wait for it, or choose another folder"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self._lock_fd = fd
+
+    def _unlock(self) -> None:
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # releases the lock; the file stays, harmless and hidden
+            self._lock_fd = None
+
+    def _remove_leftovers(self) -> None:
+        """What a killed run of this folder left (only ever under the lock)."""
+        for p in self.out.parent.glob(f".{self.out.name}.*-*"):
+            if p.name.startswith((f".{self.out.name}.partial-", f".{self.out.name}.old-")):
+                shutil.rmtree(p, ignore_errors=True)
+
+    # -- writing -------------------------------------------------------------------------------
+    def path(self, name: str) -> Path:
+        """Where the run's file ``name`` is written (in the private folder)."""
+        if self.staging is None:
+            raise FdiError("RunFolder.path: the folder is not open")
+        return self.staging / name
+
+    def files(self) -> list[str]:
+        """The run's files written so far, summary.json aside (each written whole)."""
+        if self.staging is None:
+            raise FdiError("RunFolder.files: the folder is not open")
+        return sorted(p.name for p in self.staging.iterdir() if p.name != "summary.json")
+
+    def publish(self) -> Path:
+        """Put the run in place of ``out``, whole; signals wait until it is done."""
+        if self.staging is None:
+            raise FdiError("RunFolder.publish: the folder is not open")
+        with deferred_signals():
+            old = None
+            if self.out.exists():
+                old = self.out.parent / f".{self.out.name}.old-{secrets.token_hex(4)}"
+                os.rename(self.out, old)
+            os.rename(self.staging, self.out)
+            self.staging = None
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+        return self.out

@@ -1,0 +1,187 @@
+"""A logged run through the observer: the diagnosis of a real arm's data.
+
+``diagnose`` feeds a ``LogData`` to a ``FaultObserver`` sample by sample, exactly as a
+1 kHz loop would: at row k the state and force of row k and the torque of row k - 1 (the
+torque applied over the period that ended at row k), the wrench converted to the task axes
+by the sensor model. Replaying a log that ``fdi-sim`` wrote reproduces the simulator's
+estimate and alarms bit for bit (tests/test_diagnose.py). With a momentum observer, a
+``ContactObserver`` takes the same samples and the summary's ``diagnosis`` tells a sensor
+fault from a contact.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..core.series import Series
+from ..model.robot import Robot
+from ..model.sensor import SensorConfig, SensorModel
+from ..observers.interface import Observer
+from ..observers.momentum_observer import ContactObserver
+from ..observers.momentum_params import DIAGNOSES, MomentumConfig
+from ..observers.pi_observer import FaultObserver
+from ..observers.pi_params import ObserverConfig
+from .schema import LogData
+
+__all__ = ["DIAGNOSIS_SERIES", "Diagnosis", "diagnose"]
+
+# recorded per sample (the simulator's series are declared the same way, fdi.core.series)
+DIAGNOSIS_SERIES: tuple[Series, ...] = (
+    Series("t", "", "s", "sample time"),
+    Series("f", "m", "N, N m", "the force the observer took: the reading in the task axes"),
+    Series("residual", "", "rad, rad/s", "the observer's residual ||e_x||"),
+    Series("threshold", "", "rad, rad/s", "detection threshold"),
+    Series("dead_zone", "", "rad, rad/s", "dead-zone threshold epsilon(t)"),
+    Series("w", "m", "N, N m", "fault estimate"),
+    Series("alarm", "", "", "the alarm has latched", True),
+    Series("valid", "", "", "the sample was finite and taken", True),
+    Series("gap", "", "", "the observer re-synchronised after a gap", True),
+    Series("sensor_ok", "", "", "the sensor-health flag", True),
+    Series(
+        "momentum_ratio",
+        "",
+        "",
+        "the momentum observer's largest residual over its bound (0 without one)",
+    ),
+    Series(
+        "diagnosis",
+        "",
+        "",
+        "this sample's diagnosis: 0 none, 1 sensor fault, 2 contact, 3 ambiguous",
+    ),
+)
+
+
+@dataclasses.dataclass
+class Diagnosis:
+    """The diagnosis of one log. series: DIAGNOSIS_SERIES by name, first axis time;
+    summary: what summary.json holds; completed: False when interrupted."""
+
+    series: dict[str, np.ndarray]
+    summary: dict[str, Any]
+    completed: bool = True
+
+
+def _runs(flags: np.ndarray) -> int:
+    """The number of runs of True in a boolean series."""
+    return int(np.sum(flags[1:] & ~flags[:-1]) + (1 if len(flags) and flags[0] else 0))
+
+
+def _take(
+    observers: Sequence[Observer[Any]],
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray | None,
+    f: np.ndarray,
+) -> list[Any]:
+    """Every observer takes the same sample, through the one interface they share."""
+    return [o.update(t, q, v, tau, f) for o in observers]
+
+
+def diagnose(
+    log: LogData,
+    robot: Robot,
+    observer: ObserverConfig | FaultObserver,
+    sensor: SensorConfig | None = None,
+    *,
+    progress: Callable[[int], None] | None = None,
+    axis_names: list[str] | None = None,
+    momentum: MomentumConfig | None = None,
+) -> Diagnosis:
+    """Run the observer over ``log``; ``observer`` a config, or an observer to continue.
+
+    progress: called with the number of samples done, every 1000 samples. A Ctrl-C stops
+    the run and returns what was done, with ``completed`` False. momentum: a momentum
+    observer's config, run beside it to tell a sensor fault from a contact (docs/contact.md).
+    """
+    obs = observer if isinstance(observer, FaultObserver) else FaultObserver(robot, observer)
+    period = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 1.0e-3
+    contact = None if momentum is None else ContactObserver(robot, momentum, period)
+    model = SensorModel(robot, sensor or SensorConfig())
+    if tuple(log.columns) != tuple(model.columns):
+        raise ValueError(f"log columns {log.columns} are not the sensor's {model.columns}")
+    N, m = len(log.t), robot.m
+    rec = {s.name: np.zeros((N, m) if s.size == "m" else N) for s in DIAGNOSIS_SERIES}
+    done, completed = 0, True
+    observers: list[Observer[Any]] = [obs] if contact is None else [obs, contact]
+    try:
+        for k in range(N):
+            q = log.q[k]
+            f = model.to_task(q, log.wrench[k])
+            e, *others = _take(observers, log.t[k], q, log.v[k], log.tau[k - 1] if k else None, f)
+            rec["t"][k], rec["f"][k] = log.t[k], f
+            rec["residual"][k], rec["threshold"][k] = e.residual, e.threshold
+            rec["dead_zone"][k], rec["w"][k] = e.dead_zone, e.w
+            rec["alarm"][k], rec["valid"][k] = e.alarm, e.valid
+            rec["gap"][k], rec["sensor_ok"][k] = e.gap, e.sensor_ok
+            if others:
+                c = others[0]
+                rec["momentum_ratio"][k] = c.ratio
+                rec["diagnosis"][k] = DIAGNOSES.index(c.now)
+            done = k + 1
+            if progress is not None and done % 1000 == 0:
+                progress(done)
+    except KeyboardInterrupt:
+        completed = False
+    series = {
+        s.name: rec[s.name][:done].astype(bool) if s.boolean else rec[s.name][:done]
+        for s in DIAGNOSIS_SERIES
+    }
+    summary = _summary(obs, series, log, axis_names, completed)
+    if contact is not None:
+        c = contact.estimate()
+        summary |= {
+            "diagnosis": c.diagnosis,
+            "diagnosis_time": c.diagnosis_time,
+            "contact_link": c.contact_link,
+        }
+    else:  # the paper's: every alarm is a sensor fault
+        summary |= {
+            "diagnosis": "sensor_fault" if obs.alarm else "none",
+            "diagnosis_time": obs.detection_time,
+            "contact_link": None,
+        }
+    return Diagnosis(series, summary, completed)
+
+
+def _summary(
+    obs: FaultObserver,
+    s: dict[str, np.ndarray],
+    log: LogData,
+    axis_names: list[str] | None,
+    completed: bool,
+) -> dict[str, Any]:
+    t = s["t"]
+    valid = s["valid"]
+    det = obs.detection_time
+    # how close the healthy part came to an alarm: the samples before it latched
+    ok = valid & np.isfinite(s["residual"]) & (t < det if det is not None else True)
+    ratio = s["residual"][ok] / np.maximum(s["threshold"][ok], 1e-300)
+    period = np.diff(t)
+    names = axis_names or obs.robot.axis_names
+    w = obs.state.w.tolist()
+    return {
+        "log": log.source,
+        "samples": len(t),
+        "completed": completed,
+        "duration": float(t[-1] - t[0]) if len(t) else 0.0,
+        "period_median": float(np.median(period)) if len(period) else None,
+        "period_max": float(period.max()) if len(period) else None,
+        "detected": obs.alarm,
+        "detection_time": obs.detection_time,
+        "isolated_axes": [n for n, x in zip(names, obs.state.isolated, strict=True) if x > 0],
+        "fault_estimate_final": w,  # in the task axes' order, as the simulator's
+        "residual_ratio_max_before_alarm": float(ratio.max()) if len(ratio) else None,
+        "invalid_samples": int(np.sum(~valid)),
+        "gaps": int(np.sum(s["gap"])),
+        "sensor_unhealthy_runs": _runs(~s["sensor_ok"]),
+        "sensor_ok_final": obs.sensor_ok,
+        "first_invalid_time": float(t[~valid][0]) if np.any(~valid) else None,
+        "first_gap_time": float(t[s["gap"]][0]) if np.any(s["gap"]) else None,
+        "max_gap": obs.cfg.stream.max_gap,
+    }

@@ -1,0 +1,168 @@
+"""The column schema of a logged run, and a log's columns on the arm's coordinates.
+
+The schema (docs/integrators.md): ``t`` [s]; ``q_<joint>``, ``v_<joint>``, ``tau_<joint>``
+per joint of the model, by URDF name (a continuous joint by its angle); the wrench columns
+of the sensor (``fdi.model.sensor``). ``fdi.logs`` reads and writes files, ``fdi.logs.rosbag`` bags.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from ..core.errors import LogError
+from ..core.frozen import record
+from ..model.robot import Robot
+
+if TYPE_CHECKING:
+    from ..core.schema import Section
+
+__all__ = [
+    "TORQUE",
+    "LogConfig",
+    "LogData",
+    "from_table",
+    "joint_names",
+    "to_table",
+    "total_torque",
+]
+
+TORQUE = ("total", "without_gravity")
+
+
+@record
+class LogConfig:
+    """How a log is read. torque: 'total' (tau is everything the motors apply) or
+    'without_gravity' (the robot compensates gravity itself and reports the rest, as
+    libfranka does; g(q) is added back); joint_states, wrench: the ROS 2 topics of a bag;
+    max_skew: the largest distance [s] between a joint-state stamp and the wrench taken for
+    it (a sample without one is invalid)."""
+
+    torque: str = "total"
+    joint_states: str = "/joint_states"
+    wrench: str = "/wrench"
+    max_skew: float = 5.0e-4
+
+    @classmethod
+    def parse(cls, sec: Section) -> LogConfig:
+        cfg = cls(
+            torque=sec.choice("torque", TORQUE, "total"),
+            joint_states=sec.string("joint_states", cls.joint_states),
+            wrench=sec.string("wrench", cls.wrench),
+            max_skew=sec.number("max_skew", cls.max_skew, positive=True),
+        )
+        sec.done()
+        return cfg
+
+
+class LogData(NamedTuple):
+    """A log on the arm's coordinates. t (N,) [s]; q (N, nq) Pinocchio configurations;
+    v (N, n); tau (N, n) the torque applied over the period starting at each row (total);
+    wrench (N, k) the sensor readings, columns named by ``columns``."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    wrench: np.ndarray
+    columns: tuple[str, ...]
+    source: str
+
+
+def joint_names(robot: Robot) -> list[str]:
+    """The model's joints in the order of its joint vector."""
+    return [robot.model.names[i] for i in range(1, robot.model.njoints)]
+
+
+def _angles_to_q(robot: Robot, angles: np.ndarray) -> np.ndarray:
+    """(N, joints) angles to (N, nq) configurations: continuous joints as cos/sin."""
+    if robot.nq == robot.nv:
+        return angles
+    cols = []
+    for i, j in enumerate(robot.model.joints[1:]):
+        if j.nq == 1:
+            cols.append(angles[:, i])
+        else:  # continuous: (cos, sin)
+            cols.extend([np.cos(angles[:, i]), np.sin(angles[:, i])])
+    return np.stack(cols, axis=1)
+
+
+def _q_to_angles(robot: Robot, q: np.ndarray) -> np.ndarray:
+    if robot.nq == robot.nv:
+        return q
+    cols, c = [], 0
+    for j in robot.model.joints[1:]:
+        if j.nq == 1:
+            cols.append(q[:, c])
+        else:
+            cols.append(np.arctan2(q[:, c + 1], q[:, c]))
+        c += j.nq
+    return np.stack(cols, axis=1)
+
+
+def from_table(
+    table: Mapping[str, np.ndarray],
+    robot: Robot,
+    wrench_columns: tuple[str, ...],
+    cfg: LogConfig,
+    source: str,
+) -> LogData:
+    """A log's columns (name -> (N,) floats) on the arm's coordinates."""
+    joints = joint_names(robot)
+    wanted = ["t", *(f"{p}_{j}" for p in ("q", "v", "tau") for j in joints), *wrench_columns]
+    missing = [c for c in wanted if c not in table]
+    if missing:
+        raise LogError(
+            f"{source}: no column {', '.join(missing)}; expected t, q_/v_/tau_<joint> for the "
+            f"joints {', '.join(joints)} and the wrench {', '.join(wrench_columns)}"
+        )
+    t = np.asarray(table["t"], dtype=float)
+    if t.ndim != 1 or len(t) < 2:
+        raise LogError(f"{source}: {len(t)} rows, expected at least 2 samples")
+    bad = np.flatnonzero(~np.isfinite(t))
+    if len(bad):
+        raise LogError(
+            f"{source}: t = {float(t[bad[0]])} at row {bad[0]}, expected a finite time [s]"
+        )
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if len(back):
+        i = int(back[0]) + 1
+        raise LogError(
+            f"{source}: t = {float(t[i])!r} s at row {i} is not after row {i - 1}'s "
+            f"{float(t[i - 1])!r} s; "
+            "timestamps must increase"
+        )
+
+    def block(prefix: str) -> np.ndarray:
+        return np.stack([np.asarray(table[f"{prefix}_{j}"], dtype=float) for j in joints], 1)
+
+    q = _angles_to_q(robot, block("q"))
+    v, tau = block("v"), block("tau")
+    if cfg.torque == "without_gravity":
+        tau = total_torque(robot, q, tau)
+    wrench = np.stack([np.asarray(table[c], dtype=float) for c in wrench_columns], axis=1)
+    return LogData(t, q, v, tau, wrench, wrench_columns, source)
+
+
+def to_table(robot: Robot, log: LogData) -> dict[str, np.ndarray]:
+    """A log's columns, as ``read_table`` returns them (torque written as total)."""
+    joints = joint_names(robot)
+    angles = _q_to_angles(robot, log.q)
+    out: dict[str, np.ndarray] = {"t": log.t}
+    for prefix, a in (("q", angles), ("v", log.v), ("tau", log.tau)):
+        out.update({f"{prefix}_{j}": a[:, i] for i, j in enumerate(joints)})
+    out.update({c: log.wrench[:, i] for i, c in enumerate(log.columns)})
+    return out
+
+
+def total_torque(robot: Robot, q: np.ndarray, tau_without_gravity: np.ndarray) -> np.ndarray:
+    """The total joint torque from one reported without gravity (libfranka's commanded
+    torque, for instance, to which the robot adds g(q) itself): tau + g(q). q (nq,) or
+    (N, nq), tau (n,) or (N, n)."""
+    q = np.asarray(q, dtype=float)
+    tau = np.asarray(tau_without_gravity, dtype=float)
+    if q.ndim == 1:
+        return tau + robot.gravity(q)
+    return tau + np.stack([robot.gravity(qk) for qk in q])

@@ -1,0 +1,394 @@
+"""The PI fault observer for a streaming loop: a replay of logged data or a real 1 kHz loop.
+
+``FaultObserver`` is the paper's PI observer (Section 4.2) behind the streaming interface
+(``fdi.observers.interface.Observer``: ``update(t, q, v, tau, f)`` once per sample, with
+the caller's own timestamp); its maths
+is the one compiled step ``fdi.observers.pi_kernel.observer_step``, the same the simulation
+engines run. What a real sensor adds is handled here: irregular periods (the discrete
+formulas use each actual period), gaps (re-synchronisation), non-finite samples (skipped
+and flagged, a run of them lowers the sensor-health flag), timestamps that do not increase
+(refused), and a saved and restored state. docs/integrators.md is the integrator's guide.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core.errors import FdiError
+from ..core.jit import entry_point
+from ..model import rigid_body
+from ..model.robot import Robot, Terms
+from ..model.spec import load_sections
+from .pi_config import observer_alone
+from .pi_kernel import NOT_FINITE, NOT_PD, observer_step, stream_step
+from .pi_params import (
+    ADAPTING,
+    ALARM,
+    DEAD_ZONE,
+    DET_TIME,
+    OVER,
+    RESIDUAL,
+    THRESHOLD,
+    ObserverConfig,
+    new_observer_state,
+    observer_params,
+    reset_observer_state,
+    resync_observer_state,
+)
+
+__all__ = ["Estimate", "FaultObserver"]
+
+
+class Estimate(NamedTuple):
+    """An observer's outputs at one sample.
+
+    t [s]; residual: ||e_x||; threshold: the detection threshold; dead_zone: epsilon(t) of
+    Eq. (18); alarm: latched; detection_time [s] or None; isolated (m,) bool: task axes
+    marked faulty; w (m,) [N]: the fault estimate; adapting: w moved this sample; valid:
+    False when the sample was not finite and was skipped (the state is untouched); gap:
+    the period before this sample was longer than ``stream.max_gap`` and the observer
+    re-synchronised on it; sensor_ok: False once ``stream.invalid_limit`` samples in a row
+    were invalid, until ``acknowledge``.
+    """
+
+    t: float
+    residual: float
+    threshold: float
+    dead_zone: float
+    alarm: bool
+    detection_time: float | None
+    isolated: np.ndarray  # (m,) bool
+    w: np.ndarray  # (m,) [N]
+    adapting: bool
+    valid: bool = True
+    gap: bool = False
+    sensor_ok: bool = True
+
+
+# the stream's own scalars in a saved state: (t_prev, t_seen, has_prev, invalid_run, sensor_ok)
+_STREAM_FIELDS = 5
+
+
+class FaultObserver:
+    """The PI observer (Eqs. 13, 16-18): detection, isolation and identification of an
+    additive force-sensor fault. Build it from a robot and an observer config (or from a
+    config file with ``from_config``): nothing about simulation is needed.
+
+    ``update`` returns an ``Estimate``; ``step`` takes the same sample and returns only
+    whether it was valid, leaving the outputs in the observer (``w``, ``alarm``,
+    ``estimate()``): a loop that reads a few of them allocates less. One instance keeps
+    one model-evaluation buffer: use one per thread.
+    """
+
+    def __init__(self, robot: Robot, cfg: ObserverConfig) -> None:
+        n, m = robot.nv, robot.m
+        if cfg.Lambda.shape != (2 * n,) or cfg.Gamma.shape != (m, m):
+            raise FdiError(
+                f"observer gains: Lambda {cfg.Lambda.shape} and Gamma {cfg.Gamma.shape} do not "
+                f"fit n={n}, m={m}; expected ({2 * n},) and ({m}, {m})"
+            )
+        for name, a in (("Lambda", cfg.Lambda), ("Gamma", cfg.Gamma)):
+            if not np.all(np.isfinite(a)):
+                raise FdiError(f"observer gains: {name} holds {a.tolist()}, expected finite")
+        if np.any(cfg.Lambda <= 0):
+            raise FdiError(f"observer gains: Lambda = {cfg.Lambda.tolist()}, expected > 0 [1/s]")
+        self.robot, self.cfg = robot, cfg
+        self.n, self.m, self.nq = n, m, robot.nq
+        self.params = observer_params(cfg, n, m, robot.damping)
+        self.state = new_observer_state(n, m)
+        self._max_gap = float(cfg.stream.max_gap)
+        self._invalid_limit = int(cfg.stream.invalid_limit)
+        # the sample is copied into these, so the compiled step always sees one array type
+        self._q, self._v, self._f = np.zeros(self.nq), np.zeros(n), np.zeros(m)
+        self._tau = np.zeros(n)
+        self._q_prev = np.zeros(self.nq)
+        self._dq = np.zeros(n)
+        self._rb = robot.compiled
+        self._new_buffers()
+        self._clear_stream()
+
+    def _new_buffers(self) -> None:
+        """The model-evaluation scratch and the compiled step, bound to this instance."""
+        self._step: Callable[..., int] | None = None
+        if self._rb is not None:
+            self._work = rigid_body.new_work(self._rb)
+            self._terms = rigid_body.new_terms(self.n, self.m)
+            self._step = entry_point(stream_step, *self._step_args(0.0, 0.0, False))
+
+    def _step_args(
+        self, t: float, dt: float, have_input: bool, resync: bool = False
+    ) -> tuple[object, ...]:
+        return (
+            self.params,
+            self.state,
+            self._rb,
+            self._work,
+            self._terms,
+            t,
+            dt,
+            self._q,
+            self._v,
+            self._tau,
+            self._f,
+            self._q_prev,
+            self._dq,
+            have_input,
+            resync,
+        )
+
+    def _clear_stream(self) -> None:
+        self._t_prev = math.nan  # the last valid sample's time [s]
+        self._t_seen = math.nan  # the last sample's time, valid or not [s]
+        self._has_prev = False
+        self._invalid_run = 0
+        self._sensor_ok = True
+        self._valid = True
+        self._gap = False
+
+    @classmethod
+    def from_config(
+        cls, path: str | os.PathLike[str], overrides: Sequence[str] = ()
+    ) -> FaultObserver:
+        """From a config file's ``robot`` and ``observer`` sections (``key.path=value``
+        overrides applied first); designed gains are designed as
+        ``fdi.observers.pi_config.observer_alone`` says."""
+        s = load_sections(path, overrides)  # YAML only when a file is read
+        return cls(s.robot, observer_alone(s.top, s.robot))
+
+    # -- state --------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget everything: the next update restarts with xhat = x and w = 0."""
+        reset_observer_state(self.state)
+        self._clear_stream()
+
+    def acknowledge(self) -> None:
+        """Clear the alarm, the isolation flags and the sensor-health flag, keeping the
+        estimate w: the detector re-arms, and a fault still present is detected again."""
+        s = self.state.scal
+        s[ALARM], s[OVER], s[DET_TIME] = 0.0, 0.0, math.nan
+        self.state.isolated[:] = 0.0
+        self._invalid_run = 0
+        self._sensor_ok = True
+
+    def copy(self) -> FaultObserver:
+        """An independent observer in the same state (it shares only robot and config)."""
+        new = copy.copy(self)
+        new.state = type(self.state)(*(a.copy() for a in self.state))
+        for name in ("_q", "_v", "_f", "_tau", "_q_prev", "_dq"):
+            setattr(new, name, getattr(self, name).copy())
+        new._new_buffers()
+        return new
+
+    def _fingerprint(self) -> np.ndarray:
+        """What a saved state must match: the arm's sizes and name and every parameter."""
+        h = hashlib.sha256(f"{self.robot.name}|{self.nq}|{self.n}|{self.m}".encode())
+        for x in self.params:
+            h.update(np.asarray(x, dtype=float).tobytes())
+        return np.frombuffer(h.digest(), dtype=np.uint8).copy()
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The observer's whole state as named arrays (copies), for ``load_state_dict``
+        after a controller restart; ``save_state`` writes it to a file."""
+        out = {f"state.{k}": np.array(a) for k, a in self.state._asdict().items()}
+        out["q_prev"] = self._q_prev.copy()
+        out["stream"] = np.array(
+            [self._t_prev, self._t_seen, self._has_prev, self._invalid_run, self._sensor_ok],
+            dtype=float,
+        )
+        out["fingerprint"] = self._fingerprint()
+        return out
+
+    def load_state_dict(self, saved: Mapping[str, np.ndarray]) -> None:
+        """Restore a state from ``state_dict`` of an observer of the same arm and config."""
+        expected = self.state_dict()
+        missing = sorted(set(expected) - set(saved))
+        if missing:
+            raise FdiError(f"load_state_dict: missing {', '.join(missing)}")
+        if not np.array_equal(np.asarray(saved["fingerprint"]), expected["fingerprint"]):
+            raise FdiError(
+                "load_state_dict: the state is of another observer (arm, sizes or "
+                "parameters differ); it can only be restored into the same configuration"
+            )
+        for key, ref in expected.items():
+            got = np.asarray(saved[key])
+            if got.shape != ref.shape:
+                raise FdiError(
+                    f"load_state_dict: {key} has shape {got.shape}, expected {ref.shape}"
+                )
+        for k, a in self.state._asdict().items():
+            a[...] = saved[f"state.{k}"]
+        self._q_prev[:] = saved["q_prev"]
+        t_prev, t_seen, has_prev, invalid_run, sensor_ok = (float(x) for x in saved["stream"])
+        self._t_prev, self._t_seen = t_prev, t_seen
+        self._has_prev, self._sensor_ok = bool(has_prev), bool(sensor_ok)
+        self._invalid_run = int(invalid_run)
+
+    def save_state(self, path: str | os.PathLike[str]) -> Path:
+        """Write ``state_dict`` to an .npz file, atomically."""
+        from ..io.atomic import write_npz
+
+        return write_npz(Path(path), self.state_dict())
+
+    def load_state(self, path: str | os.PathLike[str]) -> None:
+        """Restore a state written by ``save_state``."""
+        try:
+            with np.load(Path(path), allow_pickle=False) as z:
+                saved = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            raise FdiError(f"load_state: cannot read {path}: {exc}") from None
+        self.load_state_dict(saved)
+
+    @property
+    def w(self) -> np.ndarray:
+        """The fault estimate (m,) [N] (a copy)."""
+        return self.state.w.copy()
+
+    @property
+    def alarm(self) -> bool:
+        return bool(self.state.scal[ALARM])
+
+    @property
+    def detection_time(self) -> float | None:
+        d = float(self.state.scal[DET_TIME])
+        return None if math.isnan(d) else d
+
+    @property
+    def sensor_ok(self) -> bool:
+        """False once ``stream.invalid_limit`` samples in a row were invalid."""
+        return self._sensor_ok
+
+    # -- the step -----------------------------------------------------------------------------
+    @staticmethod
+    def _take(name: str, x: object, buf: np.ndarray) -> None:
+        a = x if isinstance(x, np.ndarray) else np.asarray(x)
+        if a.shape != buf.shape:
+            raise FdiError(f"update: {name} has shape {a.shape}, expected {buf.shape}")
+        if a.dtype.kind not in "fiub":
+            raise FdiError(f"update: {name} has dtype {a.dtype}, expected real numbers")
+        buf[...] = a
+
+    def step(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        tau: np.ndarray | None,
+        f: np.ndarray,
+        terms: Terms | None = None,
+    ) -> bool:
+        """Take a sample as ``update`` does; returns whether it was valid (finite)."""
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise FdiError(f"update: t = {t!r}, expected a time [s]") from None
+        if not math.isfinite(t):
+            raise FdiError(f"update: t = {t}, expected a finite time [s]")
+        if not t > self._t_seen:  # False on the first sample too: NaN compares False
+            if not math.isnan(self._t_seen):
+                raise FdiError(
+                    f"update: t = {t!r} s is not after the previous sample's "
+                    f"{self._t_seen!r} s; timestamps must increase"
+                )
+        self._take("q", q, self._q)
+        self._take("v", v, self._v)
+        self._take("f", f, self._f)
+        if tau is not None:
+            self._take("tau", tau, self._tau)
+        self._t_seen = t
+        dt = t - self._t_prev if self._has_prev else 0.0
+        self._gap = self._has_prev and dt > self._max_gap
+        have_input = self._has_prev and tau is not None and not self._gap
+        if self._step is not None and terms is None:
+            status = self._step(*self._step_args(t, dt, have_input, self._gap))
+        else:
+            status = self._python_step(t, dt, have_input, self._gap, terms)
+        if status == NOT_PD:
+            raise FdiError("update: the mass matrix is not positive definite at this state")
+        self._valid = status != NOT_FINITE
+        if not self._valid:
+            self._gap = False
+            self._invalid_run += 1
+            if self._invalid_run >= self._invalid_limit:
+                self._sensor_ok = False
+            return False
+        self._invalid_run = 0
+        self._t_prev = t
+        self._has_prev = True
+        return True
+
+    def _python_step(
+        self, t: float, dt: float, have_input: bool, resync: bool, terms: Terms | None
+    ) -> int:
+        """``stream_step`` for an arm the compiled kernels do not support, or when the
+        caller brings the model terms."""
+        arrays = (self._q, self._v, self._f) + ((self._tau,) if have_input else ())
+        if not all(bool(np.all(np.isfinite(a))) for a in arrays):
+            return NOT_FINITE
+        if resync:
+            resync_observer_state(self.state)
+        if terms is None:
+            terms = self.robot.terms(self._q, self._v)
+        if have_input:
+            self._dq[:] = self.robot.difference(self._q_prev, self._q)
+        observer_step(
+            self.params,
+            self.state,
+            terms,
+            t,
+            dt,
+            self._dq,
+            self._v,
+            self._tau,
+            self._f,
+            have_input,
+        )
+        self._q_prev[:] = self._q
+        return 0
+
+    def update(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        tau: np.ndarray | None,
+        f: np.ndarray,
+        terms: Terms | None = None,
+    ) -> Estimate:
+        """Take the sample at time t [s]: the state measured now, the torque that acted over
+        the period that just ended (None on the first sample) and the force reading now.
+
+        terms: ``robot.terms(q, v)`` if the caller already has it (a controller does).
+        A sample with a NaN or inf is skipped and returned with ``valid=False``; t must
+        increase from sample to sample (an FdiError otherwise), and a wrong shape or a
+        non-numeric value is an FdiError naming the argument.
+        """
+        self.step(t, q, v, tau, f, terms)
+        return self.estimate()
+
+    def estimate(self) -> Estimate:
+        """The outputs of the last sample taken."""
+        s = self.state
+        out = s.out.tolist()
+        det = s.scal[DET_TIME]
+        return Estimate(
+            self._t_seen,
+            out[RESIDUAL],
+            out[THRESHOLD],
+            out[DEAD_ZONE],
+            bool(s.scal[ALARM] != 0.0),
+            None if det != det else float(det),  # NaN until the alarm latches
+            s.isolated.astype(bool),
+            s.w.copy(),
+            out[ADAPTING] != 0.0 and self._valid,
+            self._valid,
+            self._gap,
+            self._sensor_ok,
+        )

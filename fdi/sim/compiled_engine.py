@@ -1,0 +1,102 @@
+"""The compiled engine: a whole closed-loop run (model terms, observers, force and fault,
+controller, RK4 plant, metrics and recording) in one compiled loop, and batches of runs in
+parallel threads.
+
+A run is a ``fdi.sim.run.Run`` of plain arrays that the loop advances in place, a chunk of
+samples at a time (``advance``), so the caller can stop between chunks (Ctrl-C) and keep what is
+done. Runs in a batch share nothing writable and the arithmetic does not depend on the
+batch or the thread count, so a run inside a batch is bit for bit the run alone.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import prange
+
+from ..core.jit import kernel, parallel
+from ..model.rigid_body import difference, terms
+from ..world.plant import plant_step
+from .loop import control_step, sample_time
+from .run import NON_FINITE, SINGULAR_MASS, Run
+
+__all__ = ["advance", "advance_batch"]
+
+
+@kernel
+def advance(R: Run, k_end: int) -> None:
+    """Run samples status[0] .. k_end - 1 (or until the run fails or ends)."""
+    P = R.params
+    dt, steps = P.dt, P.steps
+    q, v, vm = R.q, R.v, R.v_meas
+    n = v.shape[0]
+    noisy_v = R.velocity_noise.shape[0] > 0
+    k = int(R.status[0])
+    while k < k_end and k < steps:
+        t = sample_time(P, k)
+        for i in range(n):
+            vm[i] = v[i] + (P.velocity_noise_std[i] * R.velocity_noise[k, i] if noisy_v else 0.0)
+        # g and C^T v only for the momentum observer, which reads them
+        if not terms(R.rb, R.work, q, vm, R.terms, P.momentum.enabled):
+            R.status[1], R.status[2] = SINGULAR_MASS, t
+            break
+        if k > 0:
+            difference(R.rb, R.q_prev, q, R.dq)
+        if P.ctrl.redundant:
+            difference(R.rb, q, R.posture, R.dq_posture)
+        control_step(
+            P,
+            R.state,
+            R.terms,
+            k,
+            q,
+            v,
+            vm,
+            R.dq,
+            R.dq_posture,
+            R.force_noise,
+            R.fault_noise,
+            R.rec,
+        )
+        k += 1
+        if k == steps:
+            break
+        for i in range(q.shape[0]):
+            R.q_prev[i] = q[i]
+        tau = R.state.ctrl.tau
+        ok = plant_step(
+            R.rb_plant,
+            R.work_plant,
+            R.terms_plant,
+            R.plant,
+            R.plant_work,
+            P.force_code,
+            P.force_p,
+            P.force_state,
+            t,
+            q,
+            v,
+            tau,
+            dt,
+        )
+        finite = True
+        for i in range(q.shape[0]):
+            finite &= math.isfinite(q[i])
+        for i in range(n):
+            finite &= math.isfinite(v[i])
+        if not (ok and finite):
+            big = 0.0
+            for i in range(n):
+                big = max(big, abs(tau[i]))
+            R.status[1], R.status[2], R.status[3] = NON_FINITE, t + dt, big
+            break
+    R.status[0] = k
+
+
+@parallel
+def advance_batch(runs: Any, k_end: int) -> None:  # runs: a numba typed List of Run
+    """Advance every run of a typed list to k_end, runs spread over the threads."""
+    for i in prange(len(runs)):
+        advance(runs[np.int64(i)], k_end)

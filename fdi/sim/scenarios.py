@@ -1,0 +1,155 @@
+"""The paper's experiment (Section 5): one closed-loop run per scenario.
+
+Scenarios: 'healthy' (no fault), 'fault' (the sensor fault, no accommodation) and
+'accommodated' (the fault, with w subtracted from the measured force, Section 4.3). The
+observer runs in all three. ``fdi.sim.setup.build_run`` turns a config and a scenario
+into the arrays of one run; ``simulate`` advances it with the compiled engine
+(``fdi.sim.compiled_engine``, the default) or the Pinocchio engine
+(``fdi.sim.pinocchio_engine``: Pinocchio, in Python).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+from ..core import series
+from ..core.bounds import onset_warning
+from ..core.errors import SimulationError
+from ..model.robot import Robot
+from ..observers.momentum_params import outcome
+from ..observers.pi_params import DET_TIME, ObserverConfig
+from ..world.pinocchio_plant import Plant
+from .checks import failure, warn_substeps
+from .compiled_engine import advance
+from .experiment import Config
+from .metrics import Summary
+from .pinocchio_engine import advance_reference
+from .run import OK, ObserverOutcome, Run, RunResult, RunSetup
+from .setup import ENGINES, SCENARIOS, build_run
+
+__all__ = [
+    "CHUNK",
+    "ENGINES",
+    "SCENARIOS",
+    "execute",
+    "result",
+    "simulate",
+    "simulate_all",
+]
+
+CHUNK = 2000  # samples per compiled call: Ctrl-C is seen between chunks (about 20 ms here)
+log = logging.getLogger("fdi")
+
+
+def execute(setup: RunSetup) -> bool:
+    """Advance the run to its end; False when a KeyboardInterrupt stopped it (what was done
+    is kept). A non-finite state raises SimulationError."""
+    R = setup.run
+    steps = R.params.steps
+    plant = Plant(setup.plant_robot, R.plant) if setup.engine == "reference" else None
+    if plant is None:
+        advance(R, int(R.status[0]))  # compiles (or loads the cache) outside the timing
+    start = time.perf_counter()
+    try:
+        while int(R.status[0]) < steps and R.status[1] == OK:
+            k_end = min(int(R.status[0]) + CHUNK, steps)
+            if plant is None:
+                advance(R, k_end)
+            else:
+                advance_reference(R, k_end, setup.robot, plant)
+    except KeyboardInterrupt:
+        return False
+    finally:
+        setup.wall += time.perf_counter() - start
+    message = failure(setup)
+    if message is not None:
+        raise SimulationError(message)
+    return True
+
+
+def result(setup: RunSetup, completed: bool) -> RunResult:
+    """The recorded series and the summary of a run that has been advanced."""
+    R, cfg, robot = setup.run, setup.cfg, setup.robot
+    k = int(R.status[0])
+    active = R.state.observers[0]
+    summary = Summary.build(
+        R.state.acc,
+        n=robot.nv,
+        m=robot.m,
+        dt=cfg.simulation.dt,
+        rate=R.params.rate,
+        onset=cfg.fault.onset,
+        faulty=setup.scenario != "healthy",
+        fault_kind=cfg.fault.kind,
+        detection_time=float(active.scal[DET_TIME]),
+        isolated=active.isolated > 0,
+        axis_names=robot.axis_names,
+        wall=setup.wall,
+        completed=completed and k == R.params.steps,
+        engine=setup.engine,
+        diagnosis=diagnosis_outcome(R, robot),
+    )
+    rec = series.split(R.rec[:k], setup.layout) if R.rec.shape[0] else {}
+    names = robot.axis_names
+    passive = []
+    for o in R.state.observers[1:]:
+        det = float(o.scal[DET_TIME])
+        isolated = [names[i] for i in range(robot.m) if o.isolated[i] > 0]
+        passive.append(ObserverOutcome(None if np.isnan(det) else det, isolated, o.w.copy()))
+    return RunResult(setup.scenario, rec, summary, summary.completed, passive, failure(setup))
+
+
+def diagnosis_outcome(R: Run, robot: Robot) -> tuple[str, float | None, str | None]:
+    """The run's diagnosis, its time [s] and the contact's link. Without a momentum
+    observer, the paper's: every alarm of the PI observer is a sensor fault."""
+    if R.params.momentum.enabled:
+        return outcome(R.state.momentum, robot)
+    det = float(R.state.observers[0].scal[DET_TIME])
+    return ("none", None, None) if np.isnan(det) else ("sensor_fault", det, None)
+
+
+def simulate(
+    cfg: Config,
+    scenario: str,
+    *,
+    ideal: bool = False,
+    robot: Robot | None = None,
+    engine: str = "compiled",
+    record: bool = True,
+    passive: Sequence[ObserverConfig] = (),
+) -> RunResult:
+    """Run one scenario of ``cfg`` (see ``build_run`` for the arguments).
+
+    A KeyboardInterrupt ends the run early and returns what was recorded, with
+    ``completed=False``.
+    """
+    setup = build_run(
+        cfg, scenario, ideal=ideal, robot=robot, engine=engine, record=record, passive=passive
+    )
+    warn_substeps([setup])
+    return result(setup, execute(setup))
+
+
+def simulate_all(
+    cfg: Config,
+    scenarios: Sequence[str] = SCENARIOS,
+    *,
+    ideal: bool = False,
+    robot: Robot | None = None,
+    engine: str = "compiled",
+) -> Iterator[RunResult]:
+    """Run several scenarios, yielding each result as it finishes, in the order given; an
+    interrupted one is yielded (``completed=False``) and ends the sequence."""
+    robot = robot or cfg.robot.build()
+    late = onset_warning(float(cfg.fault.onset), cfg.simulation.horizon)
+    if late and any(s != "healthy" for s in scenarios):
+        log.warning("fdi: %s: %s", cfg.name, late)
+    for name in scenarios:
+        r = simulate(cfg, name, ideal=ideal, robot=robot, engine=engine)
+        yield r
+        if not r.completed:
+            return
