@@ -188,7 +188,7 @@ def test_state_round_trips_through_a_file(run, tmp_path):
     stranger = fdi.FaultObserver(robot, other.observer)
     with pytest.raises(fdi.FdiError, match=r"^load_state_dict: the state is of another observer"):
         stranger.load_state(path)
-    with pytest.raises(fdi.FdiError, match=r"^load_state: cannot read "):
+    with pytest.raises(fdi.FdiError, match=r"^load_state: .*missing\.npz: cannot be read: No such"):
         stranger.load_state(tmp_path / "missing.npz")
 
 

@@ -16,14 +16,16 @@ import dataclasses
 import logging
 import multiprocessing
 import os
+import re
 import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from .._version import __version__
-from ..core.errors import FdiError
+from ..core.errors import ConfigError, FdiError
 from ..io.atomic import write_json
+from ..io.run_folder import signal_received
 from .chunks import detect_chunk, error_text, run_chunk
 from .report import campaign_report
 from .spec import CampaignSpec, load_campaign
@@ -57,15 +59,35 @@ class CampaignResult:
     timings: dict[str, float]
 
 
+CONNECT_TIMEOUT = 10.0  # [s] to reach an existing scheduler
+_ADDRESS = re.compile(r"^(?:(tcp|tls)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
+
+
+def check_scheduler(address: str) -> str:
+    """A dask scheduler's address as ``[tcp://|tls://]host:port``, or a ConfigError."""
+    m = _ADDRESS.match(address)
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise ConfigError(
+            f"--scheduler: got {address!r}, expected tcp://host:port (port 1 to 65535), as "
+            "the scheduler prints it when it starts"
+        )
+    return address if m.group(1) else f"tcp://{address}"
+
+
 @contextlib.contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
+        address = check_scheduler(scheduler)
         try:
-            client = Client(scheduler, timeout=30)
-        except (OSError, TimeoutError) as exc:
-            raise FdiError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+            client = Client(address, timeout=CONNECT_TIMEOUT)
+        except Exception as exc:  # refused, timed out, or a server that is not dask's
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            raise FdiError(
+                f"--scheduler {scheduler}: no dask scheduler answered within "
+                f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}: {reason[:200]})"
+            ) from None
         try:
             yield client
         finally:
@@ -108,6 +130,8 @@ def _run_tasks(
     from dask.distributed import as_completed
     from tqdm import tqdm
 
+    if signal_received() is not None:  # an interrupt while the cluster started
+        return False, True
     shared = client.scatter(spec, broadcast=True)
     tag = spec.fingerprint[:10]
     per = {"runs": len(spec.scenarios), "detect": 0}
@@ -125,6 +149,8 @@ def _run_tasks(
     bar = tqdm(total=total, unit="run", disable=not progress, smoothing=0.1, dynamic_ncols=True)
     try:
         for fut in as_completed(list(futures)):
+            if signal_received() is not None:  # an interrupt dask's threads caught for it
+                raise KeyboardInterrupt
             kind, c = futures.pop(fut)
             try:
                 out = fut.result()

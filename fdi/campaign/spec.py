@@ -18,6 +18,7 @@ import hashlib
 import json
 import math
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,15 @@ from ..io.yaml import read_mapping_file, read_yaml_file, set_key
 from ..sim.experiment import Config
 from ..sim.setup import SCENARIOS
 
-__all__ = ["FAULTY", "CampaignSpec", "Detectability", "Vary", "load_campaign"]
+__all__ = [
+    "FAULTY",
+    "MAX_CHUNKS",
+    "MAX_RUNS",
+    "CampaignSpec",
+    "Detectability",
+    "Vary",
+    "load_campaign",
+]
 
 DISTRIBUTIONS = ("uniform", "normal", "choice", "grid", "values")
 FAULTY = ("fault", "accommodated")  # the scenarios with a fault: the rows of the detection rates
@@ -99,6 +108,8 @@ class CampaignSpec:
     ideal: bool
     detectability: Detectability | None
     fingerprint: str  # sha256 of everything that decides the results
+    # (path, sha256) of each file the results come from: the spec, its base config, the URDF
+    inputs: tuple[tuple[str, str], ...] = ()
 
     @property
     def points(self) -> int:
@@ -235,9 +246,27 @@ def _detectability(sec: Section, m: int) -> Detectability:
     return out
 
 
-def _fingerprint(raw: Any, base_data: Any) -> str:
-    blob = json.dumps({"spec": raw, "base": base_data, "fdi": __version__}, sort_keys=True)
+MAX_RUNS = 1_000_000  # runs of one campaign (each in every scenario)
+MAX_CHUNKS = 100_000  # tasks of one campaign: each a few ms of the scheduler's time
+
+
+def _fingerprint(raw: Any, base_data: Any, inputs: tuple[tuple[str, str], ...]) -> str:
+    blob = json.dumps(
+        {"spec": raw, "base": base_data, "fdi": __version__, "inputs": [h for _, h in inputs]},
+        sort_keys=True,
+    )
     return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _file_hashes(paths: Sequence[Path]) -> tuple[tuple[str, str], ...]:
+    """(path, sha256 of its bytes) of each file a campaign's results come from."""
+    out = []
+    for path in paths:
+        try:
+            out.append((str(path), hashlib.sha256(path.read_bytes()).hexdigest()))
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    return tuple(out)
 
 
 def load_campaign(path: str | os.PathLike[str]) -> CampaignSpec:
@@ -278,12 +307,16 @@ def load_campaign(path: str | os.PathLike[str]) -> CampaignSpec:
                 raise ConfigError(f"vary.{v.key}: {format_value(value)}: {exc}") from None
     points = math.prod(len(v.options) for v in vary if v.deterministic)
     runs = top.integer("runs", points, minimum=1)
+    if runs > MAX_RUNS:
+        raise ConfigError(f"runs: got {runs}, expected at most {MAX_RUNS} runs in one campaign")
     if runs % points:
         raise ConfigError(
             f"runs: got {runs}, expected a multiple of the {points} points of the grids and "
             "value lists in vary"
         )
     scenarios = top.strings("scenarios", list(SCENARIOS))
+    if not scenarios:
+        raise ConfigError(f"scenarios: got [], expected some of {', '.join(SCENARIOS)}")
     for s in scenarios:
         if s not in SCENARIOS:
             raise ConfigError(f"scenarios: got {s!r}, expected some of {', '.join(SCENARIOS)}")
@@ -297,16 +330,24 @@ def load_campaign(path: str | os.PathLike[str]) -> CampaignSpec:
                 f"n = {base_cfg.n} and initial.q {'on a grid' if grid else 'not on a grid'}"
             )
         detect = _detectability(det_sec, base_cfg.m)
+    chunk = top.integer("chunk", 10, minimum=1)
+    if -(-runs // chunk) > MAX_CHUNKS:
+        raise ConfigError(
+            f"chunk: {chunk} runs per task make {-(-runs // chunk)} tasks of {runs} runs, "
+            f"expected at most {MAX_CHUNKS}: a larger chunk"
+        )
+    inputs = _file_hashes(base_cfg.robot.files)  # the spec and base are in the fingerprint
     spec = dataclasses.replace(
         spec_base,
         runs=runs,
         seed=top.integer("seed", 0),
         scenarios=tuple(dict.fromkeys(scenarios)),
         vary=vary,
-        chunk=top.integer("chunk", 10, minimum=1),
+        chunk=chunk,
         ideal=top.boolean("ideal", False),
         detectability=detect,
-        fingerprint=_fingerprint(raw, base_data),
+        fingerprint=_fingerprint(raw, base_data, inputs),
+        inputs=inputs,
     )
     top.done()
     return spec

@@ -11,8 +11,10 @@ campaign keeps every finished chunk and a re-run skips them. ``runs.parquet`` an
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import io
 import json
+import logging
 import math
 import re
 from pathlib import Path
@@ -27,6 +29,8 @@ from ..sim.metrics import Summary
 from .spec import CampaignSpec, Vary
 
 __all__ = ["Store", "detect_schema", "flatten", "run_schema"]
+
+log = logging.getLogger("fdi")
 
 _TYPES = {
     "bool": pa.bool_(),
@@ -106,11 +110,16 @@ def detect_schema(spec: CampaignSpec) -> pa.Schema:
     return pa.schema(fields)
 
 
-def _write_table(path: Path, table: pa.Table) -> None:
-    def write(f: io.BufferedWriter) -> None:
-        pq.write_table(table, f)
+def _parquet_bytes(table: pa.Table) -> bytes:
+    buffer = io.BytesIO()
+    pq.write_table(table, buffer)
+    return buffer.getvalue()
 
-    atomic_write(path, write)
+
+def _write_table(path: Path, table: pa.Table) -> bytes:
+    data = _parquet_bytes(table)
+    atomic_write(path, lambda f: f.write(data))
+    return data
 
 
 class Store:
@@ -126,14 +135,21 @@ class Store:
         manifest = self.out / "campaign.json"
         if manifest.exists():
             try:
-                held = json.loads(manifest.read_text()).get("fingerprint")
-            except (OSError, ValueError, AttributeError):
-                held = None
-            if held != self.spec.fingerprint:
+                held = json.loads(manifest.read_text())
+                fingerprint, inputs = held.get("fingerprint"), dict(held.get("inputs", {}))
+            except (OSError, ValueError, AttributeError, TypeError):
+                fingerprint, inputs = None, {}
+            if fingerprint != self.spec.fingerprint:
+                changed = [p for p, h in self.spec.inputs if inputs.get(p, h) != h]
+                what = (
+                    f"{changed[0]} changed since it started, and a resume would mix its "
+                    "results with the new file's"
+                    if changed
+                    else "its spec, its base config or the fdi version differ from this one"
+                )
                 raise ConfigError(
-                    f"--out {self.out}: holds the results of another campaign (its spec, its "
-                    "base config or the fdi version differ from this one); give another "
-                    "--out, or remove the folder to start again"
+                    f"--out {self.out}: holds the results of another campaign ({what}); give "
+                    "another --out, or remove the folder to start again"
                 )
         self.chunks.mkdir(parents=True, exist_ok=True)
         write_json(
@@ -145,21 +161,64 @@ class Store:
                 "runs": self.spec.runs,
                 "chunks": self.spec.chunks,
                 "scenarios": list(self.spec.scenarios),
+                "inputs": dict(self.spec.inputs),
             },
         )
 
     def _path(self, kind: str, c: int) -> Path:
         return self.chunks / f"{kind}-{c:05d}.parquet"
 
+    def _expected(self, kind: str, c: int) -> list[int]:
+        """The run indices (or the grid point) chunk c of ``kind`` holds, row by row."""
+        if kind == "runs":
+            return [r for r in self.spec.chunk_runs(c) for _ in self.spec.scenarios]
+        per = len(self.spec.detectability.directions) if self.spec.detectability else 0
+        return [c] * per
+
     def done(self, kind: str) -> set[int]:
-        """The chunks of ``kind`` ('runs' or 'detect') already written."""
+        """The chunks of ``kind`` ('runs' or 'detect') already written whole: each file's
+        checksum and the rows it names (its sidecar) are verified, and a chunk that fails
+        (truncated, another chunk's rows, edited) is removed, said in one line, and runs
+        again."""
         pattern = re.compile(rf"{kind}-(\d{{5}})\.parquet")
         found = (pattern.fullmatch(p.name) for p in self.chunks.glob(f"{kind}-*.parquet"))
-        return {int(m.group(1)) for m in found if m}
+        out = set()
+        for c in sorted(int(m.group(1)) for m in found if m):
+            why = self._damage(kind, c)
+            if why is None:
+                out.add(c)
+                continue
+            log.warning("fdi-campaign: chunk %s-%05d %s; it runs again", kind, c, why)
+            for path in (self._path(kind, c), self._sidecar(kind, c)):
+                path.unlink(missing_ok=True)
+        return out
+
+    def _sidecar(self, kind: str, c: int) -> Path:
+        return self.chunks / f"{kind}-{c:05d}.json"
+
+    def _damage(self, kind: str, c: int) -> str | None:
+        """What is wrong with chunk c's file, or None when it is whole and its own."""
+        try:
+            side = json.loads(self._sidecar(kind, c).read_text())
+            data = self._path(kind, c).read_bytes()
+        except (OSError, ValueError):
+            return "has no record of its checksum (it was not written whole)"
+        if not isinstance(side, dict) or side.get("sha256") != hashlib.sha256(data).hexdigest():
+            return "does not match its checksum (truncated or edited)"
+        key = "run" if kind == "runs" else "point"
+        if side.get("chunk") != c or side.get(key) != self._expected(kind, c):
+            return "holds rows of another chunk"
+        return None
 
     def write_chunk(self, kind: str, c: int, rows: list[dict[str, Any]]) -> None:
+        """Chunk c's rows, then its sidecar: the file's checksum and the rows it holds."""
         schema = run_schema(self.spec) if kind == "runs" else detect_schema(self.spec)
-        _write_table(self._path(kind, c), pa.Table.from_pylist(rows, schema=schema))
+        table = pa.Table.from_pylist(rows, schema=schema)
+        data = _write_table(self._path(kind, c), table)
+        key = "run" if kind == "runs" else "point"
+        side = {"chunk": c, key: [int(r[key]) for r in rows]}
+        side["sha256"] = hashlib.sha256(data).hexdigest()
+        write_json(self._sidecar(kind, c), side)
 
     def merge(self, kind: str, name: str) -> pa.Table | None:
         """Merge the chunks of ``kind`` into ``DIR/name`` (atomically); None if none."""

@@ -76,6 +76,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         log.error("%s (%s)", EXTRAS, exc)
         return 1
     try:
+        from ..campaign.runner import check_scheduler
+
+        if args.scheduler is not None:
+            check_scheduler(args.scheduler)
         spec = load_campaign(args.spec)
     except (ConfigError, ModelError) as exc:
         log.error("fdi-campaign: error: %s", exc)

@@ -14,7 +14,7 @@ from typing import NoReturn, TextIO
 from ..core.errors import ConfigError, FdiError, LogError, ModelError
 from ..io.run_folder import FolderError, exit_code
 
-__all__ = ["BAD_INPUT", "Parser", "console", "guarded", "log"]
+__all__ = ["BAD_INPUT", "Parser", "console", "guarded", "log", "one_line"]
 
 log = logging.getLogger("fdi")
 
@@ -58,14 +58,27 @@ def console() -> None:
 def guarded(
     prog: str, work: Callable[[], int], bad_input: tuple[type[BaseException], ...] = BAD_INPUT
 ) -> int:
-    """``work()``'s exit code, with the promise kept for whatever it raises."""
+    """``work()``'s exit code, with the promise kept for whatever it raises: an error is
+    one line, however many its message had."""
     try:
         return work()
     except bad_input as exc:
-        log.error("%s: error: %s", prog, exc)
+        log.error("%s: error: %s", prog, one_line(exc))
         return 2
     except KeyboardInterrupt as exc:
         return exit_code(exc)
     except FdiError as exc:
-        log.error("%s: error: %s", prog, exc)
+        log.error("%s: error: %s", prog, one_line(exc))
         return 1
+    except OSError as exc:  # a full disk, a file gone from under the run: the system's words
+        log.error("%s: error: %s", prog, one_line(exc))
+        return 1
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line; an OSError as 'file: the system's reason'."""
+    if isinstance(exc, OSError) and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    else:
+        text = str(exc)
+    return " ".join(text.split())

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from .._version import __version__
-from ..config.diagnosis import load_diagnosis_config
+from ..config.diagnosis import DiagnosisSetup, load_diagnosis_config
 from ..core.series import column_names
 from ..io.atomic import write_csv, write_json, write_npz
 from ..io.run_folder import RunFolder, deferred_signals
@@ -51,12 +51,13 @@ def _columns(names: list[str]) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     stem = Path(args.log).name.split(".")[0]
     out = Path(args.out or Path("runs") / f"diagnosis_{stem}")
-    with RunFolder(out) as folder:  # checked and locked before the log is read
-        return _diagnose_into(args, folder)
-
-
-def _diagnose_into(args: argparse.Namespace, folder: RunFolder) -> int:
     setup = load_diagnosis_config(args.config, args.set)
+    inputs = [Path(args.log), Path(args.config), *(setup.spec.files if setup.spec else ())]
+    with RunFolder(out, inputs=inputs) as folder:  # checked and locked before the log is read
+        return _diagnose_into(args, setup, folder)
+
+
+def _diagnose_into(args: argparse.Namespace, setup: DiagnosisSetup, folder: RunFolder) -> int:
     robot = setup.robot
     model = SensorModel(robot, setup.sensor)
     data = read_log(args.log, robot, model.columns, setup.log)

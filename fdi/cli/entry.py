@@ -13,11 +13,11 @@ __all__ = ["campaign", "diagnose", "init", "robots", "sim"]
 
 
 def _run(prog: str, module: str, func: str) -> int:
-    from ..io.run_folder import exit_code, terminate_as_interrupt
+    from ..io.run_folder import exit_code, signal_received, terminate_as_interrupt
 
     terminate_as_interrupt()
     try:
-        return int(getattr(importlib.import_module(module, "fdi"), func)())
+        code = int(getattr(importlib.import_module(module, "fdi"), func)())
     except KeyboardInterrupt as exc:
         sys.stderr.write(f"{prog}: interrupted\n")
         return exit_code(exc)
@@ -25,6 +25,17 @@ def _run(prog: str, module: str, func: str) -> int:
         # the reader is gone: later flushes of stdout (at exit) must not fail again
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141  # 128 + SIGPIPE, what a shell reports for a program ended by the pipe
+    except BaseException:
+        if signal_received() is None:
+            raise
+        code = 0  # an error a library made of the interrupt (numpy's import does): said below
+    sig = signal_received()
+    if sig is not None and code < 128:
+        # the command ended as if no signal came (a library caught the interrupt): it still
+        # ends as the signal asked, with one line
+        sys.stderr.write(f"{prog}: interrupted\n")
+        return 128 + sig
+    return code
 
 
 def sim() -> int:

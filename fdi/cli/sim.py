@@ -92,7 +92,8 @@ HEADER = (
 def run(cfg: Config, args: argparse.Namespace) -> int:
     out = Path(args.out or cfg.output.dir or Path("runs") / cfg.name)
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
-    with RunFolder(out) as folder:  # checked and locked before anything is simulated
+    inputs = [*([Path(cfg.path)] if cfg.path else []), *cfg.robot.files]
+    with RunFolder(out, inputs=inputs) as folder:  # checked and locked before it simulates
         return _simulate_into(cfg, args, names, folder)
 
 

@@ -32,6 +32,7 @@ class DiagnosisSetup(NamedTuple):
     sensor: SensorConfig
     log: LogConfig
     momentum: MomentumConfig | None = None  # sensor fault or contact (docs/contact.md)
+    spec: RobotSpec | None = None  # how the arm was built (its URDF is an input)
 
 
 # the top-level sections of a config: an observer-only one has the first four
@@ -77,7 +78,8 @@ def load_diagnosis_config(
             f"{', '.join(_EXPERIMENT_SECTIONS)})"
         )
     top = Section(data, "", p.parent.resolve())
-    robot = RobotSpec.parse(top.section("robot")).build_checked()
+    spec = RobotSpec.parse(top.section("robot"))
+    robot = spec.build_checked()
     observer = observer_alone(top, robot)
     sensor = SensorConfig.parse(top.section("sensor", required=False))
     try:
@@ -91,4 +93,4 @@ def load_diagnosis_config(
         robot,
         u,
     )
-    return DiagnosisSetup(robot, observer, sensor, log, momentum)
+    return DiagnosisSetup(robot, observer, sensor, log, momentum, spec)

@@ -92,7 +92,17 @@ def generate(
     """The config for the arm from ``base`` (default: the URDF's root) to ``tip``."""
     if Path(source).is_file():  # the config may be written anywhere: an absolute path
         source = str(Path(source).resolve())
-    _require_effort_limits(load_robot(source, ee_frame=tip, base=base, task="x"))
+    if base is not None and base == tip:
+        raise ModelError(
+            f"--tip: {tip!r} is --base too; the arm runs from --base to a frame it moves"
+        )
+    arm = load_robot(source, ee_frame=tip, base=base, task="x")
+    if arm.model.frames[arm.frame_id].parentJoint == 0:
+        raise ModelError(
+            f"--tip: no joint moves {tip!r} (it is fixed to the root); give a frame at the "
+            "end of the arm (fdi-robots lists the body frames)"
+        )
+    _require_effort_limits(arm)
     extra: list[str] = []
     while True:
         probe = load_robot(source, ee_frame=tip, base=base, task="x", locked_joints=extra or None)
@@ -306,7 +316,8 @@ output: {{plots: true}}
 """
 
 
-def write(result: InitResult, out: Path) -> Path:
+def write(result: InitResult, out: Path, replace: bool = False) -> Path:
+    """The config at ``out``, atomically; an existing file only with ``replace``."""
     from ..io.atomic import atomic_write
 
-    return atomic_write(out, lambda f: f.write(result.text.encode()))
+    return atomic_write(out, lambda f: f.write(result.text.encode()), replace=replace)

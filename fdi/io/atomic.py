@@ -32,8 +32,12 @@ def _open_new(path: Path) -> tuple[int, str]:
             continue
 
 
-def atomic_write(path: Path, write: Callable[[io.BufferedWriter], object]) -> Path:
-    """Call ``write(f)`` on a temporary file beside ``path``, then rename it to ``path``."""
+def atomic_write(
+    path: Path, write: Callable[[io.BufferedWriter], object], *, replace: bool = True
+) -> Path:
+    """Call ``write(f)`` on a temporary file beside ``path``, then put it at ``path``: by a
+    rename over what is there, or, with ``replace`` False, by a link that fails if anything
+    is there (FileExistsError), with no moment at which a file could be lost."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = _open_new(path)
@@ -42,7 +46,11 @@ def atomic_write(path: Path, write: Callable[[io.BufferedWriter], object]) -> Pa
             write(f)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
+        if replace:
+            os.replace(tmp, path)
+        else:
+            os.link(tmp, path)
+            os.unlink(tmp)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)

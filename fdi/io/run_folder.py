@@ -16,6 +16,7 @@ is for SIGINT. docs/reliability.md lists the guarantees.
 from __future__ import annotations
 
 import contextlib
+import errno
 import importlib
 import importlib.util
 import json
@@ -23,7 +24,8 @@ import os
 import secrets
 import shutil
 import signal
-from collections.abc import Iterator
+import stat
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import FrameType
 
@@ -38,6 +40,7 @@ __all__ = [
     "RunFolder",
     "deferred_signals",
     "exit_code",
+    "signal_received",
     "terminate_as_interrupt",
 ]
 
@@ -53,6 +56,7 @@ class Interrupted(KeyboardInterrupt):
 
 
 _last_signal = [int(signal.SIGINT)]  # the signal behind the latest interrupt
+_received: list[int] = []  # every SIGINT or SIGTERM the handler saw, in order
 
 
 def exit_code(exc: BaseException) -> int:
@@ -63,7 +67,16 @@ def exit_code(exc: BaseException) -> int:
 
 def _interrupt(signum: int, frame: FrameType | None) -> None:
     _last_signal[0] = signum
+    _received.append(signum)
     raise Interrupted() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def signal_received() -> int | None:
+    """The first SIGINT or SIGTERM seen since ``terminate_as_interrupt``, or None. A library
+    may catch the interrupt raised for it (one that wraps every error of its import, one
+    whose callback swallows exceptions): this still says a signal asked the command to
+    stop."""
+    return _received[0] if _received else None
 
 
 def terminate_as_interrupt() -> None:
@@ -120,9 +133,17 @@ class RunFolder:
     the run is written; ``publish()`` puts the run in place; leaving without publishing
     removes the private folder, and leaving releases the lock."""
 
-    def __init__(self, out: str | os.PathLike[str], what: str = "--out") -> None:
+    def __init__(
+        self,
+        out: str | os.PathLike[str],
+        what: str = "--out",
+        inputs: Sequence[str | os.PathLike[str]] = (),
+    ) -> None:
+        """out: the folder; what: how the user named it (for messages); inputs: the files
+        the run reads, which the folder may not hold (a run replaces its folder whole)."""
         self.out = Path(out)
         self.what = what
+        self.inputs = tuple(Path(p) for p in inputs)
         self._lock_fd: int | None = None
         self.staging: Path | None = None
 
@@ -130,8 +151,10 @@ class RunFolder:
     def check(self) -> None:
         """Refuse, before anything is computed, a folder that cannot take the run."""
         out, what = self.out, self.what
-        if out.is_symlink() and not out.exists():
-            raise FolderError(f"{what}: {out} is a broken symlink")
+        if out.is_symlink():
+            # publishing replaces the folder: the link would be replaced, not what it names
+            broken = "" if out.exists() else " (broken)"
+            raise FolderError(f"{what}: {out} is a symbolic link{broken}; give the folder itself")
         if out.exists() and not out.is_dir():
             raise FolderError(f"{what}: {out} is a file, expected a folder (new or an fdi run's)")
         if out.is_dir() and any(out.iterdir()) and not _is_fdi_run(out):
@@ -139,6 +162,15 @@ class RunFolder:
                 f"{what}: {out} holds files that are not a run of fdi; give a new or empty "
                 "folder (a run replaces the folder it writes)"
             )
+        # realpath, not resolve: it never raises, on a symlink loop either
+        where = Path(os.path.realpath(out))
+        for path in self.inputs:
+            real = Path(os.path.realpath(path))
+            if real == where or where in real.parents:
+                raise FolderError(
+                    f"{what}: {out} holds {path}, an input of this run; a run replaces its "
+                    "folder whole: choose another folder"
+                )
         parent = out.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
@@ -170,7 +202,27 @@ class RunFolder:
         if fcntl is None:  # pragma: no cover
             return
         lock = self.out.parent / f".{self.out.name}.lock"
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        # never through a link, never blocking on a FIFO: a lock path planted by someone else
+        # must not make fdi write into a file it names
+        flags = os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | os.O_CLOEXEC
+        try:
+            fd = os.open(lock, flags | getattr(os, "O_NOFOLLOW", 0), 0o666)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                raise FolderError(
+                    f"{self.what}: the lock {lock} is a symbolic link, which fdi does not "
+                    "follow; remove it"
+                ) from None
+            raise FolderError(
+                f"{self.what}: cannot make the lock {lock}: {exc.strerror or exc}"
+            ) from None
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode) or info.st_nlink > 1:
+            os.close(fd)
+            what = "a hard link to another file" if info.st_nlink > 1 else "not a regular file"
+            raise FolderError(
+                f"{self.what}: the lock {lock} is {what}, which fdi does not write; remove it"
+            )
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

@@ -101,7 +101,8 @@ def diagnose(
     """
     obs = observer if isinstance(observer, FaultObserver) else FaultObserver(robot, observer)
     period = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 1.0e-3
-    contact = None if momentum is None else ContactObserver(robot, momentum, period)
+    policy = obs.cfg.stream  # both observers judge a sample alike
+    contact = None if momentum is None else ContactObserver(robot, momentum, period, policy)
     model = SensorModel(robot, sensor or SensorConfig())
     if tuple(log.columns) != tuple(model.columns):
         raise ValueError(f"log columns {log.columns} are not the sensor's {model.columns}")

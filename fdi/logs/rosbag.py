@@ -51,7 +51,7 @@ def _stamp(header: Any) -> int:
 def read_bag(path: Path, robot: Robot, wrench_columns: tuple[str, ...], cfg: LogConfig) -> LogData:
     """A bag (its folder, or its .mcap or .db3 file) as a log on the arm's coordinates."""
     _rosbags()
-    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
     joints = joint_names(robot)
@@ -61,7 +61,10 @@ def read_bag(path: Path, robot: Robot, wrench_columns: tuple[str, ...], cfg: Log
     wr: list[list[float]] = []
     frames: set[str] = set()
     try:
-        with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+        # rosbag2's own reader, whatever the folder is named (rosbags' AnyReader takes a
+        # folder named *.bag for a ROS 1 bag file)
+        typestore = get_typestore(Stores.ROS2_HUMBLE)
+        with Reader(path) as reader:
             topics = {c.topic: c for c in reader.connections}
             for topic, kind in ((cfg.joint_states, _JOINT_STATE), (cfg.wrench, _WRENCH)):
                 if topic not in topics:
@@ -75,7 +78,7 @@ def read_bag(path: Path, robot: Robot, wrench_columns: tuple[str, ...], cfg: Log
             index: dict[str, int] | None = None
             conns = [topics[cfg.joint_states], topics[cfg.wrench]]
             for conn, _, raw in reader.messages(connections=conns):
-                msg: Any = reader.deserialize(raw, conn.msgtype)
+                msg: Any = typestore.deserialize_cdr(raw, conn.msgtype)
                 if conn.topic == cfg.joint_states:
                     names = list(msg.name)
                     if index is None or len(names) != len(index):

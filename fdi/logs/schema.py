@@ -7,7 +7,7 @@ of the sensor (``fdi.model.sensor``). ``fdi.logs`` reads and writes files, ``fdi
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -25,11 +25,14 @@ __all__ = [
     "LogData",
     "from_table",
     "joint_names",
+    "schema_columns",
     "to_table",
     "total_torque",
 ]
 
 TORQUE = ("total", "without_gravity")
+TIME_UNITS = {"s": 1.0, "ms": 1.0e-3, "us": 1.0e-6, "ns": 1.0e-9}  # [s] per unit of t
+MAX_MEDIAN_PERIOD = 1.0  # [s]: a control log's samples are milliseconds apart, not seconds
 
 
 @record
@@ -38,12 +41,14 @@ class LogConfig:
     'without_gravity' (the robot compensates gravity itself and reports the rest, as
     libfranka does; g(q) is added back); joint_states, wrench: the ROS 2 topics of a bag;
     max_skew: the largest distance [s] between a joint-state stamp and the wrench taken for
-    it (a sample without one is invalid)."""
+    it (a sample without one is invalid); time_unit: the unit of a file's ``t`` column (s,
+    ms, us or ns)."""
 
     torque: str = "total"
     joint_states: str = "/joint_states"
     wrench: str = "/wrench"
     max_skew: float = 5.0e-4
+    time_unit: str = "s"
 
     @classmethod
     def parse(cls, sec: Section) -> LogConfig:
@@ -52,6 +57,7 @@ class LogConfig:
             joint_states=sec.string("joint_states", cls.joint_states),
             wrench=sec.string("wrench", cls.wrench),
             max_skew=sec.number("max_skew", cls.max_skew, positive=True),
+            time_unit=sec.choice("time_unit", tuple(TIME_UNITS), "s"),
         )
         sec.done()
         return cfg
@@ -102,6 +108,20 @@ def _q_to_angles(robot: Robot, q: np.ndarray) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
+def schema_columns(robot: Robot, wrench_columns: Sequence[str]) -> list[str]:
+    """The columns a log of ``robot`` must have: t, q_/v_/tau_<joint>, the wrench's."""
+    joints = joint_names(robot)
+    return ["t", *(f"{p}_{j}" for p in ("q", "v", "tau") for j in joints), *wrench_columns]
+
+
+def _numbers(table: Mapping[str, np.ndarray], name: str, source: str) -> np.ndarray:
+    """Column ``name`` as floats: numbers only (booleans, text and objects refused)."""
+    a = np.asarray(table[name])
+    if a.dtype.kind not in "iuf" or a.ndim != 1:
+        raise LogError(f"{source}: column {name} holds {a.dtype} values, expected numbers")
+    return a.astype(float, copy=False)
+
+
 def from_table(
     table: Mapping[str, np.ndarray],
     robot: Robot,
@@ -111,15 +131,15 @@ def from_table(
 ) -> LogData:
     """A log's columns (name -> (N,) floats) on the arm's coordinates."""
     joints = joint_names(robot)
-    wanted = ["t", *(f"{p}_{j}" for p in ("q", "v", "tau") for j in joints), *wrench_columns]
+    wanted = schema_columns(robot, wrench_columns)
     missing = [c for c in wanted if c not in table]
     if missing:
         raise LogError(
             f"{source}: no column {', '.join(missing)}; expected t, q_/v_/tau_<joint> for the "
             f"joints {', '.join(joints)} and the wrench {', '.join(wrench_columns)}"
         )
-    t = np.asarray(table["t"], dtype=float)
-    if t.ndim != 1 or len(t) < 2:
+    t = _numbers(table, "t", source) * TIME_UNITS[cfg.time_unit]
+    if len(t) < 2:
         raise LogError(f"{source}: {len(t)} rows, expected at least 2 samples")
     bad = np.flatnonzero(~np.isfinite(t))
     if len(bad):
@@ -134,15 +154,25 @@ def from_table(
             f"{float(t[i - 1])!r} s; "
             "timestamps must increase"
         )
+    period = float(np.median(np.diff(t)))
+    if period > MAX_MEDIAN_PERIOD:
+        raise LogError(
+            f"{source}: t: the median period is {period:.6g} s, expected a "
+            "control log's (milliseconds); if the times are in ms, us or ns, say so with "
+            "log.time_unit"
+        )
+    for name in wanted[1:]:
+        if np.isnan(_numbers(table, name, source)).all():
+            raise LogError(f"{source}: column {name} holds no number (every sample is missing)")
 
     def block(prefix: str) -> np.ndarray:
-        return np.stack([np.asarray(table[f"{prefix}_{j}"], dtype=float) for j in joints], 1)
+        return np.stack([_numbers(table, f"{prefix}_{j}", source) for j in joints], 1)
 
     q = _angles_to_q(robot, block("q"))
     v, tau = block("v"), block("tau")
     if cfg.torque == "without_gravity":
         tau = total_torque(robot, q, tau)
-    wrench = np.stack([np.asarray(table[c], dtype=float) for c in wrench_columns], axis=1)
+    wrench = np.stack([_numbers(table, c, source) for c in wrench_columns], axis=1)
     return LogData(t, q, v, tau, wrench, wrench_columns, source)
 
 

@@ -159,6 +159,11 @@ class RobotSpec:
     viscous_friction: tuple[float, ...] | float | None = None
     base: str | None = None
 
+    @property
+    def files(self) -> tuple[Path, ...]:
+        """The files this spec reads: its URDF when the source is a path."""
+        return (Path(self.source),) if _is_path(self.source) else ()
+
     def build(self) -> Robot:
         """The arm; a viscous friction of the wrong size is a ModelError."""
         return load_robot(

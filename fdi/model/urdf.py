@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import sys
 import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -36,17 +38,31 @@ def _captured_stderr() -> Iterator[list[str]]:
             out.append(tmp.read().decode(errors="replace").strip())
 
 
+MAX_URDF_BYTES = 20 * 2**20  # the largest URDF of example-robot-data is under 1 MB
+
+
 def build_urdf(path: Path) -> pin.Model:
+    """The Pinocchio model of the URDF file ``path``, refused in one ModelError line when
+    the file is not a readable regular file of at most MAX_URDF_BYTES, or its links do not
+    form a tree."""
     try:
         if path.is_dir():
             raise ModelError(f"URDF {str(path)!r} is a folder, expected a URDF file")
-        if not path.is_file():
+        if not path.exists():
             why = " (a broken symlink or a symlink loop)" if path.is_symlink() else ""
             raise ModelError(f"URDF file not found: {str(path)!r}{why}")
-        with open(path, "rb"):  # readable: Pinocchio's own error would not say so
-            pass
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ModelError(f"URDF {str(path)!r} is not a regular file (a device or a FIFO)")
+        if info.st_size > MAX_URDF_BYTES:
+            raise ModelError(
+                f"URDF {str(path)!r}: {info.st_size} bytes, expected a URDF of at most "
+                f"{MAX_URDF_BYTES}"
+            )
+        text = path.read_bytes()  # readable: Pinocchio's own error would not say so
     except OSError as exc:
         raise ModelError(f"URDF {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    _check_tree(path, text)
     try:
         with _captured_stderr() as err:
             model = pin.buildModelFromUrdf(str(path))
@@ -57,6 +73,36 @@ def build_urdf(path: Path) -> pin.Model:
         reason = "; ".join(ln for ln in lines if ln) or str(exc)
         raise ModelError(f"malformed URDF {str(path)!r}: {reason}") from None
     return model
+
+
+def _check_tree(path: Path, text: bytes) -> None:
+    """Refuse links that do not form a tree: a link that is the child of two joints, or a
+    joint between links that do not exist (Pinocchio's own message would not say which)."""
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError as exc:
+        raise ModelError(f"malformed URDF {str(path)!r}: {exc}") from None
+    links = {e.get("name") for e in root.findall("link")}
+    parents: dict[str, list[str]] = {}
+    for joint in root.findall("joint"):
+        name = joint.get("name") or "?"
+        ends: dict[str, str] = {}
+        for tag in ("parent", "child"):
+            end = joint.find(tag)
+            link = end.get("link") if end is not None else None
+            if link is None or link not in links:
+                raise ModelError(
+                    f"URDF {str(path)!r}: joint {name!r} names the {tag} link {link!r}, "
+                    "which the URDF does not have"
+                )
+            ends[tag] = link
+        parents.setdefault(ends["child"], []).append(name)
+    for link, joints in parents.items():
+        if len(joints) > 1:
+            raise ModelError(
+                f"URDF {str(path)!r}: link {link!r} is the child of {len(joints)} joints "
+                f"({', '.join(joints)}); a kinematic tree gives each link one parent"
+            )
 
 
 def lock_joints(model: pin.Model, locked_joints: Sequence[str]) -> pin.Model:

@@ -15,7 +15,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.errors import FdiError
 from ..model.robot import Robot, Terms
 from .momentum_kernel import momentum_step
 from .momentum_params import (
@@ -33,6 +32,8 @@ from .momentum_params import (
     new_momentum_state,
     outcome,
 )
+from .pi_params import StreamPolicy
+from .samples import SampleIntake, plausible, sample_limits
 
 __all__ = ["ContactEstimate", "ContactObserver"]
 
@@ -44,7 +45,10 @@ class ContactEstimate(NamedTuple):
     [N m]; ratio: max_i |residual_i| / ((1 + margin) bound_i); alarm: the ratio crossed 1
     (latched) and alarm_time [s]; now: this sample's diagnosis; diagnosis, diagnosis_time,
     contact_link: the declared one so far (``fdi.observers.momentum_params.outcome``);
-    valid: False for a skipped sample."""
+    valid: False for a skipped sample; gap: the period before it was longer than
+    ``stream.max_gap``, and the observer restarted its filter on it (keeping its alarm and
+    diagnosis); sensor_ok: False once ``stream.invalid_limit`` samples in a row were
+    invalid, until ``acknowledge``."""
 
     t: float
     residual: np.ndarray
@@ -57,29 +61,47 @@ class ContactEstimate(NamedTuple):
     diagnosis_time: float | None
     contact_link: str | None
     valid: bool = True
+    gap: bool = False
+    sensor_ok: bool = True
 
 
 class ContactObserver:
-    """The generalized-momentum observer of ``cfg`` on ``robot`` (the nominal arm)."""
+    """The generalized-momentum observer of ``cfg`` on ``robot`` (the nominal arm), fed one
+    sample at a time with the caller's clock. Its samples are checked as the
+    ``FaultObserver``'s are (``fdi.observers.samples``, the same ``policy``): a wrong shape,
+    a value that is not a real number, a time that is not finite or does not increase is
+    an FdiError; a NaN, an inf or an implausible value is skipped and flagged."""
 
-    def __init__(self, robot: Robot, cfg: MomentumConfig, dt: float = 1.0e-3) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        cfg: MomentumConfig,
+        dt: float = 1.0e-3,
+        policy: StreamPolicy | None = None,
+    ) -> None:
         self.robot = robot
         self.n, self.m = robot.nv, robot.m
         self.params = momentum_params(cfg, robot, dt)
+        self.policy = policy if policy is not None else StreamPolicy()
+        self._limits = sample_limits(robot, self.policy)
+        self._in = SampleIntake(robot.nq, self.n, self.m)
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: the next sample starts the observer afresh."""
         self.state = new_momentum_state(self.n, self.m, len(self.params.links))
-        self._t: float | None = None
-        self._valid = True
+        self._t: float | None = None  # the last valid sample's time [s]
+        self._in.forget()
+        self._valid, self._gap = True, False
+        self._invalid_run, self._sensor_ok = 0, True
 
     def acknowledge(self) -> None:
-        """Clear the alarm and the declared diagnosis (after the cause was dealt with); the
-        residual and its bound are kept."""
+        """Clear the alarm, the declared diagnosis and the sensor-health flag (after the
+        cause was dealt with); the residual and its bound are kept."""
         sc = self.state.scal
         sc[ALARM] = sc[LATCHED] = sc[STREAK_CODE] = sc[STREAK_LEN] = 0.0
         sc[ALARM_TIME] = sc[LATCH_TIME] = math.nan
+        self._invalid_run, self._sensor_ok = 0, True
 
     def update(
         self,
@@ -93,30 +115,24 @@ class ContactObserver:
         """Take the sample at time t [s]: the state measured now, the torque that acted over
         the period that just ended (None on the first sample) and the force reading now.
         terms: ``robot.terms(q, v, joints=True)`` if the caller has it."""
-        t = float(t)
-        if not math.isfinite(t):
-            raise FdiError(f"t: got {t!r}, expected a finite time [s]")
-        if self._t is not None and t <= self._t:
-            raise FdiError(f"t: got {t!r} after {self._t!r}, expected increasing times [s]")
-        q, v, f = (np.asarray(x, dtype=float) for x in (q, v, f))
-        first = self._t is None or tau is None
-        tau_a = np.zeros(self.n) if tau is None else np.asarray(tau, dtype=float)
-        for name, x, size in (("q", q, self.robot.nq), ("v", v, self.n), ("tau", tau_a, self.n)):
-            if x.shape != (size,):
-                raise FdiError(f"{name}: got shape {x.shape}, expected ({size},)")
-        if f.shape != (self.m,):
-            raise FdiError(f"f: got shape {f.shape}, expected ({self.m},)")
-        self._valid = bool(
-            np.all(np.isfinite(q))
-            and np.all(np.isfinite(v))
-            and np.all(np.isfinite(tau_a))
-            and np.all(np.isfinite(f))
-        )
-        if self._valid:
-            T = terms if terms is not None else self.robot.terms(q, v, joints=True)
-            h = 0.0 if self._t is None else t - self._t
-            momentum_step(self.params, self.state, T, t, h, v, tau_a, f, first)
-            self._t = t
+        t = self._in.take(t, q, v, tau, f)
+        q, v, f, tau_a = self._in.q, self._in.v, self._in.f, self._in.tau
+        if tau is None:
+            tau_a[:] = 0.0
+        h = 0.0 if self._t is None else t - self._t
+        self._gap = self._t is not None and h > self.policy.max_gap
+        first = self._t is None or tau is None or self._gap
+        self._valid = plausible(self._limits, q, v, tau_a, f, tau is not None)
+        if not self._valid:
+            self._gap = False
+            self._invalid_run += 1
+            if self._invalid_run >= self.policy.invalid_limit:
+                self._sensor_ok = False
+            return self.estimate(t)
+        T = terms if terms is not None else self.robot.terms(q, v, joints=True)
+        momentum_step(self.params, self.state, T, t, h, v, tau_a, f, first)
+        self._t = t
+        self._invalid_run = 0
         return self.estimate(t)
 
     def estimate(self, t: float | None = None) -> ContactEstimate:
@@ -139,4 +155,6 @@ class ContactObserver:
             when,
             link,
             self._valid,
+            self._gap,
+            self._sensor_ok,
         )

@@ -106,6 +106,8 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
         stream=StreamPolicy(
             max_gap=stream.number("max_gap", StreamPolicy.max_gap, positive=True),
             invalid_limit=stream.integer("invalid_limit", StreamPolicy.invalid_limit, minimum=1),
+            plausibility=stream.number("plausibility", StreamPolicy.plausibility, positive=True),
+            max_force=stream.number("max_force", StreamPolicy.max_force, positive=True),
         ),
     )
     for s in (unc, alarm, stream, sec):

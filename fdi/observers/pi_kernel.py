@@ -48,6 +48,7 @@ from .pi_params import (
     resync_observer_state,
 )
 from .projection import project
+from .samples import SampleLimits, plausible
 from .thresholds import threshold_advance, threshold_value
 
 __all__ = ["NOT_FINITE", "NOT_PD", "OK", "RELAX", "observer_step", "stream_step"]
@@ -238,20 +239,13 @@ OK, NOT_FINITE, NOT_PD = 0, 1, 2  # what stream_step returns
 
 
 @kernel
-def _finite(x: np.ndarray) -> bool:
-    for i in range(x.shape[0]):
-        if not np.isfinite(x[i]):
-            return False
-    return True
-
-
-@kernel
 def stream_step(
     P: ObserverParams,
     S: ObserverState,
     rb: RigidBody,
     W: RigidBodyWork,
     T: Terms,
+    L: SampleLimits,
     t: float,
     dt: float,
     q: np.ndarray,
@@ -265,11 +259,12 @@ def stream_step(
 ) -> int:
     """The sample at time t [s], dt [s] after the previous one; q_prev (nq,) is the previous
     sample's configuration, replaced by q on success; resync: the period was a gap, so the
-    observer restarts from this sample (``resync_observer_state``). Returns OK; NOT_FINITE
-    when a value of the sample (q, v, f, and tau when have_input) is NaN or inf, and NOT_PD
+    observer restarts from this sample (``resync_observer_state``); L: the limits of a
+    valid sample. Returns OK; NOT_FINITE when a value of the sample (q, v, f, and tau when
+    have_input) is NaN, inf or beyond L (``fdi.observers.samples.plausible``), and NOT_PD
     when the model's mass matrix is not positive definite at q: both leave every state
     untouched."""
-    if not (_finite(q) and _finite(v) and _finite(f)) or (have_input and not _finite(tau)):
+    if not plausible(L, q, v, tau, f, have_input):
         return NOT_FINITE
     if not terms(rb, W, q, v, T, False):
         return NOT_PD

@@ -34,6 +34,7 @@ from .pi_params import (
     ALARM,
     DEAD_ZONE,
     DET_TIME,
+    DT_COEF,
     OVER,
     RESIDUAL,
     THRESHOLD,
@@ -43,6 +44,8 @@ from .pi_params import (
     reset_observer_state,
     resync_observer_state,
 )
+from .samples import SampleIntake, plausible, sample_limits
+from .saved_state import check_state, read_state
 
 __all__ = ["Estimate", "FaultObserver"]
 
@@ -106,14 +109,18 @@ class FaultObserver:
         self.state = new_observer_state(n, m)
         self._max_gap = float(cfg.stream.max_gap)
         self._invalid_limit = int(cfg.stream.invalid_limit)
-        # the sample is copied into these, so the compiled step always sees one array type
-        self._q, self._v, self._f = np.zeros(self.nq), np.zeros(n), np.zeros(m)
-        self._tau = np.zeros(n)
+        self._limits = sample_limits(robot, cfg.stream)
+        self._new_intake(SampleIntake(self.nq, n, m))
         self._q_prev = np.zeros(self.nq)
         self._dq = np.zeros(n)
         self._rb = robot.compiled
         self._new_buffers()
         self._clear_stream()
+
+    def _new_intake(self, intake: SampleIntake) -> None:
+        # the sample is copied into these, so the compiled step always sees one array type
+        self._in = intake
+        self._q, self._v, self._tau, self._f = intake.q, intake.v, intake.tau, intake.f
 
     def _new_buffers(self) -> None:
         """The model-evaluation scratch and the compiled step, bound to this instance."""
@@ -132,6 +139,7 @@ class FaultObserver:
             self._rb,
             self._work,
             self._terms,
+            self._limits,
             t,
             dt,
             self._q,
@@ -146,7 +154,7 @@ class FaultObserver:
 
     def _clear_stream(self) -> None:
         self._t_prev = math.nan  # the last valid sample's time [s]
-        self._t_seen = math.nan  # the last sample's time, valid or not [s]
+        self._in.forget()
         self._has_prev = False
         self._invalid_run = 0
         self._sensor_ok = True
@@ -182,7 +190,8 @@ class FaultObserver:
         """An independent observer in the same state (it shares only robot and config)."""
         new = copy.copy(self)
         new.state = type(self.state)(*(a.copy() for a in self.state))
-        for name in ("_q", "_v", "_f", "_tau", "_q_prev", "_dq"):
+        new._new_intake(copy.deepcopy(self._in))
+        for name in ("_q_prev", "_dq"):
             setattr(new, name, getattr(self, name).copy())
         new._new_buffers()
         return new
@@ -200,34 +209,30 @@ class FaultObserver:
         out = {f"state.{k}": np.array(a) for k, a in self.state._asdict().items()}
         out["q_prev"] = self._q_prev.copy()
         out["stream"] = np.array(
-            [self._t_prev, self._t_seen, self._has_prev, self._invalid_run, self._sensor_ok],
+            [self._t_prev, self._in.t_seen, self._has_prev, self._invalid_run, self._sensor_ok],
             dtype=float,
         )
         out["fingerprint"] = self._fingerprint()
         return out
 
     def load_state_dict(self, saved: Mapping[str, np.ndarray]) -> None:
-        """Restore a state from ``state_dict`` of an observer of the same arm and config."""
-        expected = self.state_dict()
-        missing = sorted(set(expected) - set(saved))
-        if missing:
-            raise FdiError(f"load_state_dict: missing {', '.join(missing)}")
-        if not np.array_equal(np.asarray(saved["fingerprint"]), expected["fingerprint"]):
-            raise FdiError(
-                "load_state_dict: the state is of another observer (arm, sizes or "
-                "parameters differ); it can only be restored into the same configuration"
-            )
-        for key, ref in expected.items():
-            got = np.asarray(saved[key])
-            if got.shape != ref.shape:
-                raise FdiError(
-                    f"load_state_dict: {key} has shape {got.shape}, expected {ref.shape}"
-                )
+        """Restore a state from ``state_dict`` of an observer of the same arm and config;
+        a state of another observer, or one holding impossible values, is refused."""
+        # NaN until filled: the detection time, the period of the coefficients, the times
+        # of the last samples before the first one
+        check_state(
+            saved,
+            self.state_dict(),
+            {"state.scal": (DET_TIME, DT_COEF), "stream": (0, 1)},
+        )
+        t_prev, t_seen, has_prev, invalid_run, sensor_ok = (float(x) for x in saved["stream"])
+        flags_ok = has_prev in (0.0, 1.0) and sensor_ok in (0.0, 1.0)
+        if not flags_ok or invalid_run < 0 or invalid_run != int(invalid_run):
+            raise FdiError(f"load_state_dict: stream holds {saved['stream'].tolist()}, not flags")
         for k, a in self.state._asdict().items():
             a[...] = saved[f"state.{k}"]
         self._q_prev[:] = saved["q_prev"]
-        t_prev, t_seen, has_prev, invalid_run, sensor_ok = (float(x) for x in saved["stream"])
-        self._t_prev, self._t_seen = t_prev, t_seen
+        self._t_prev, self._in.t_seen = t_prev, t_seen
         self._has_prev, self._sensor_ok = bool(has_prev), bool(sensor_ok)
         self._invalid_run = int(invalid_run)
 
@@ -238,13 +243,8 @@ class FaultObserver:
         return write_npz(Path(path), self.state_dict())
 
     def load_state(self, path: str | os.PathLike[str]) -> None:
-        """Restore a state written by ``save_state``."""
-        try:
-            with np.load(Path(path), allow_pickle=False) as z:
-                saved = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as exc:
-            raise FdiError(f"load_state: cannot read {path}: {exc}") from None
-        self.load_state_dict(saved)
+        """Restore a state written by ``save_state`` (``fdi.observers.saved_state``)."""
+        self.load_state_dict(read_state(path, self.state_dict()))
 
     @property
     def w(self) -> np.ndarray:
@@ -266,15 +266,6 @@ class FaultObserver:
         return self._sensor_ok
 
     # -- the step -----------------------------------------------------------------------------
-    @staticmethod
-    def _take(name: str, x: object, buf: np.ndarray) -> None:
-        a = x if isinstance(x, np.ndarray) else np.asarray(x)
-        if a.shape != buf.shape:
-            raise FdiError(f"update: {name} has shape {a.shape}, expected {buf.shape}")
-        if a.dtype.kind not in "fiub":
-            raise FdiError(f"update: {name} has dtype {a.dtype}, expected real numbers")
-        buf[...] = a
-
     def step(
         self,
         t: float,
@@ -284,25 +275,9 @@ class FaultObserver:
         f: np.ndarray,
         terms: Terms | None = None,
     ) -> bool:
-        """Take a sample as ``update`` does; returns whether it was valid (finite)."""
-        try:
-            t = float(t)
-        except (TypeError, ValueError):
-            raise FdiError(f"update: t = {t!r}, expected a time [s]") from None
-        if not math.isfinite(t):
-            raise FdiError(f"update: t = {t}, expected a finite time [s]")
-        if not t > self._t_seen:  # False on the first sample too: NaN compares False
-            if not math.isnan(self._t_seen):
-                raise FdiError(
-                    f"update: t = {t!r} s is not after the previous sample's "
-                    f"{self._t_seen!r} s; timestamps must increase"
-                )
-        self._take("q", q, self._q)
-        self._take("v", v, self._v)
-        self._take("f", f, self._f)
-        if tau is not None:
-            self._take("tau", tau, self._tau)
-        self._t_seen = t
+        """Take a sample as ``update`` does; returns whether it was valid (finite and
+        plausible, ``fdi.observers.samples``)."""
+        t = self._in.take(t, q, v, tau, f)
         dt = t - self._t_prev if self._has_prev else 0.0
         self._gap = self._has_prev and dt > self._max_gap
         have_input = self._has_prev and tau is not None and not self._gap
@@ -329,8 +304,7 @@ class FaultObserver:
     ) -> int:
         """``stream_step`` for an arm the compiled kernels do not support, or when the
         caller brings the model terms."""
-        arrays = (self._q, self._v, self._f) + ((self._tau,) if have_input else ())
-        if not all(bool(np.all(np.isfinite(a))) for a in arrays):
+        if not plausible(self._limits, self._q, self._v, self._tau, self._f, have_input):
             return NOT_FINITE
         if resync:
             resync_observer_state(self.state)
@@ -379,7 +353,7 @@ class FaultObserver:
         out = s.out.tolist()
         det = s.scal[DET_TIME]
         return Estimate(
-            self._t_seen,
+            self._in.t_seen,
             out[RESIDUAL],
             out[THRESHOLD],
             out[DEAD_ZONE],

@@ -72,12 +72,16 @@ class StreamPolicy:
 
     max_gap: a period longer than this [s] (dropped samples, a paused loop) is not
     integrated: the observer re-synchronises on the next sample, keeping its estimate and
-    alarm; invalid_limit: this many non-finite samples in a row lower the sensor-health
-    flag, until ``acknowledge`` or ``reset``.
+    alarm; invalid_limit: this many invalid samples in a row lower the sensor-health flag,
+    until ``acknowledge`` or ``reset``; plausibility: a speed or torque beyond this many
+    times the URDF's velocity or effort limit makes a sample invalid, and so does a force
+    beyond max_force [N, N m] on a task axis (``fdi.observers.samples``).
     """
 
     max_gap: float = 0.01
     invalid_limit: int = 10
+    plausibility: float = 10.0
+    max_force: float = 1.0e5
 
 
 @record
