@@ -135,6 +135,12 @@ def small(tmp_path_factory, cluster):
             "scenarios: [healthy, faulty]",
             "scenarios: got 'faulty', expected some of healthy, fault, accommodated",
         ),
+        ("scenarios: []", "scenarios: got [], expected some of healthy, fault, accommodated"),
+        ("runs: 1000000000000", "runs: got 1000000000000, expected at most 1000000 runs"),
+        (
+            "runs: 1000000\nchunk: 1",
+            "chunk: 1 runs per task make 1000000 tasks of 1000000 runs, expected at most 100000",
+        ),
     ],
 )
 def test_a_bad_spec_is_refused_naming_the_key(tmp_path, body, message):
@@ -322,11 +328,11 @@ def test_ctrl_c_keeps_the_finished_chunks_and_the_same_command_resumes(tmp_path)
     ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and len(list((out / "chunks").glob("runs-*"))) < 2:
+    while time.monotonic() < deadline and len(list((out / "chunks").glob("runs-*.json"))) < 2:
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    kept = len(list((out / "chunks").glob("runs-*")))
+    kept = len(list((out / "chunks").glob("runs-*.json")))
     assert proc.returncode == 130, err
     assert 2 <= kept < 48
     assert "interrupted" in err or "resume" in err
@@ -444,3 +450,95 @@ def test_an_unguarded_script_is_told_to_use_the_main_guard(tmp_path):
             "the script again)"
         )
     )
+
+
+# -- a store that was damaged, or inputs that changed, between a run and its resume ----------
+def _damaged_copy(result, tmp: Path, name: str) -> Path:
+    out = tmp / name
+    if out.exists():
+        shutil.rmtree(out)
+    shutil.copytree(result.out, out)
+    (out / "runs.parquet").unlink()
+    return out
+
+
+@pytest.mark.parametrize("damage", ["truncated", "another chunk's rows", "no sidecar"])
+def test_a_damaged_chunk_runs_again_and_the_rows_are_an_uninterrupted_runs(
+    damage, small, cluster, caplog
+):
+    spec, result, tmp = small
+    out = _damaged_copy(result, tmp, f"damaged-{damage}")
+    chunks = out / "chunks"
+    if damage == "truncated":
+        data = (chunks / "runs-00001.parquet").read_bytes()
+        (chunks / "runs-00001.parquet").write_bytes(data[: len(data) // 2])
+        why = "does not match its checksum (truncated or edited)"
+    elif damage == "another chunk's rows":  # chunk 0's file and record copied over chunk 1's
+        for ext in ("parquet", "json"):
+            shutil.copy(chunks / f"runs-00000.{ext}", chunks / f"runs-00001.{ext}")
+        why = "holds rows of another chunk"
+    else:
+        (chunks / "runs-00001.json").unlink()  # killed between the chunk and its record
+        why = "has no record of its checksum (it was not written whole)"
+    with caplog.at_level(logging.WARNING, logger="fdi"):
+        again = campaign(spec, out, scheduler=cluster, plots=False)
+    assert f"fdi-campaign: chunk runs-00001 {why}; it runs again" in caplog.text
+    assert again.chunks_run == 1 and again.complete
+    assert _rows(out / "runs.parquet") == _rows(result.out / "runs.parquet")
+
+
+def test_a_urdf_edited_between_a_run_and_its_resume_is_refused_naming_it(tmp_path, cluster):
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(ROOT / "robots" / "reyes_kelly.urdf", urdf)
+    base = tmp_path / "base.yaml"
+    base.write_text(BASE.read_text().replace("../robots/reyes_kelly.urdf", str(urdf)))
+    text = f"base: {base}\nruns: 2\nchunk: 1\nset:\n  simulation.horizon: 0.3\n"
+    text += "  fault.onset: 0.1\nscenarios: [fault]\n"
+    spec = _spec(tmp_path, text)
+    out = tmp_path / "out"
+    first = campaign(load_campaign(spec), out, scheduler=cluster, plots=False)
+    assert first.complete
+    urdf.write_text(urdf.read_text().replace('mass value="3.880"', 'mass value="4.880"'))
+    with pytest.raises(ConfigError) as err:
+        campaign(load_campaign(spec), out, scheduler=cluster, plots=False)
+    assert str(err.value) == (
+        f"--out {out}: holds the results of another campaign ({urdf} changed since it "
+        "started, and a resume would mix its results with the new file's); give another "
+        "--out, or remove the folder to start again"
+    )
+
+
+@pytest.mark.parametrize(
+    "address", ["localhost", "tcp://localhost", "tcp://host:99999", "http://x:1", "a b:1"]
+)
+def test_a_scheduler_address_that_is_not_one_is_refused_before_anything(address, tmp_path, capsys):
+    spec = _spec(tmp_path, f"base: {BASE}\nruns: 1\n")
+    rc = campaign_main([str(spec), "--out", str(tmp_path / "o"), "--scheduler", address])
+    assert rc == 2
+    assert capsys.readouterr().err.strip() == (
+        f"fdi-campaign: error: --scheduler: got {address!r}, expected tcp://host:port (port 1 "
+        "to 65535), as the scheduler prints it when it starts"
+    )
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_scheduler_address_that_is_an_http_server_is_one_line_in_bounded_time(tmp_path, capsys):
+    import http.server
+    import threading
+
+    # threads of their own: a handler waiting for a request line dask never sends must not
+    # keep the test from shutting the server down
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    server.daemon_threads = True
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    spec = _spec(tmp_path, f"base: {BASE}\nruns: 1\nset: {{simulation.horizon: 0.1}}\n")
+    address = f"tcp://127.0.0.1:{server.server_address[1]}"
+    start = time.monotonic()
+    try:
+        rc = campaign_main([str(spec), "--out", str(tmp_path / "o"), "--scheduler", address])
+    finally:
+        server.shutdown()
+    err = capsys.readouterr().err.strip()
+    assert rc == 1 and "Traceback" not in err and len(err.splitlines()) == 1, err
+    assert err.startswith(f"fdi-campaign: error: --scheduler {address}: no dask scheduler")
+    assert time.monotonic() - start < 30  # [s]: the connection's timeout, not dask's hours

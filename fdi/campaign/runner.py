@@ -17,6 +17,7 @@ import logging
 import multiprocessing
 import os
 import re
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -74,20 +75,37 @@ def check_scheduler(address: str) -> str:
     return address if m.group(1) else f"tcp://{address}"
 
 
+def _connect(client_class: Any, address: str, given: str) -> Any:
+    """A client of the scheduler at ``address``, or an FdiError within CONNECT_TIMEOUT and
+    a few seconds: dask's own timeout does not cover a server that accepts the connection
+    and never answers its handshake (an HTTP server waits for a request line for ever)."""
+    got: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            got["client"] = client_class(address, timeout=CONNECT_TIMEOUT)
+        except BaseException as exc:  # refused, timed out, or a server that is not dask's
+            got["error"] = exc
+
+    worker = threading.Thread(target=connect, name="fdi-connect", daemon=True)
+    worker.start()
+    worker.join(CONNECT_TIMEOUT + 5.0)
+    if "client" in got:
+        return got["client"]
+    exc = got.get("error")
+    reason = "no answer" if exc is None else f"{type(exc).__name__}: {exc}"
+    raise FdiError(
+        f"--scheduler {given}: no dask scheduler answered within {CONNECT_TIMEOUT:g} s "
+        f"({' '.join(reason.split())[:200]})"
+    )
+
+
 @contextlib.contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        address = check_scheduler(scheduler)
-        try:
-            client = Client(address, timeout=CONNECT_TIMEOUT)
-        except Exception as exc:  # refused, timed out, or a server that is not dask's
-            reason = " ".join(str(exc).split()) or type(exc).__name__
-            raise FdiError(
-                f"--scheduler {scheduler}: no dask scheduler answered within "
-                f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}: {reason[:200]})"
-            ) from None
+        client = _connect(Client, check_scheduler(scheduler), scheduler)
         try:
             yield client
         finally:

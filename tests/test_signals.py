@@ -1,0 +1,67 @@
+"""docs/reliability.md's promise about signals, on a busy machine: SIGINT or SIGTERM at any
+moment (while numpy, Pinocchio or numba load, while llvmlite compiles, while a campaign's
+cluster starts or runs) ends the command with 130 or 143 and at most one line, never a
+traceback, never 0. Two processes spin beside each command, as a loaded machine's would."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from .conftest import CONFIGS
+
+REAL = CONFIGS / "reyes_kelly.yaml"
+
+
+@pytest.fixture
+def busy():
+    """Two CPU hogs for the test's length: the machine of a loaded CI runner."""
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    yield
+    for h in hogs:
+        h.kill()
+        h.wait()
+
+
+def _command(entry: str, *args: str) -> list[str]:
+    code = (
+        f"import sys; from fdi.cli.entry import {entry}; sys.argv[0] = 'fdi-{entry}'; "
+        f"sys.exit({entry}())"
+    )
+    return [sys.executable, "-c", code, *args]
+
+
+def _signalled(cmd: list[str], sig: int, delay: float, cwd: Path) -> tuple[int, str]:
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=cwd
+    )
+    time.sleep(delay)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=300)
+    return proc.returncode, err
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("delay", [0.05, 0.6, 1.8])  # [s] imports, compiling, simulating
+def test_a_signal_on_a_busy_machine_is_one_line_and_its_exit_code(sig, code, delay, busy, tmp_path):
+    out = tmp_path / "run"
+    cmd = _command("sim", "--robot", str(REAL), "--out", str(out), "--no-plots")
+    rc, err = _signalled(cmd, sig, delay, tmp_path)
+    assert rc == code, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, err
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".run.partial")]
+
+
+def test_ctrl_c_while_a_campaign_starts_on_a_busy_machine_is_130(busy, tmp_path):
+    pytest.importorskip("dask.distributed")
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(f"base: {REAL}\nruns: 8\nchunk: 1\nset: {{simulation.horizon: 2.0}}\n")
+    cmd = _command("campaign", str(spec), "--out", str(tmp_path / "o"), "--workers", "1")
+    rc, err = _signalled([*cmd, "--no-progress", "--no-plots"], signal.SIGINT, 3.0, tmp_path)
+    assert rc == 130, err
+    assert "Traceback" not in err, err
