@@ -4,6 +4,7 @@ measures the others)."""
 
 from __future__ import annotations
 
+import os
 import re
 
 import numpy as np
@@ -120,3 +121,56 @@ def test_design_null_space_identity_and_errors():
     with pytest.raises(DesignError) as e:
         design_null_space(fdi.load_robot("ur5", task="xyzrpy"), np.zeros(6), np.ones(6))
     assert str(e.value) == "no null space: the arm has nv=6 joints for m=6 task axes"
+
+
+@pytest.mark.parametrize(
+    ("case", "message"),
+    [
+        (
+            "tip is the root",
+            "--tip: no joint moves 'base' (it is fixed to the root); give a "
+            "frame at the end of the arm (fdi-robots lists the body frames)",
+        ),
+        (
+            "tip is the base",
+            "--tip: 'link1' is --base too; the arm runs from --base to a frame it moves",
+        ),
+        (
+            "two parents",
+            "URDF '{urdf}': link 'ee' is the child of 2 joints (ee_joint, dup); a "
+            "kinematic tree gives each link one parent",
+        ),
+        (
+            "a dangling joint",
+            "URDF '{urdf}': joint 'dup' names the child link 'nowhere', which "
+            "the URDF does not have",
+        ),
+        ("too large", "URDF '{urdf}': 20971521 bytes, expected a URDF of at most 20971520"),
+        ("a fifo", "URDF '{urdf}' is not a regular file (a device or a FIFO)"),
+    ],
+)
+def test_an_arm_fdi_init_cannot_take_is_one_line(case, message, tmp_path, capsys):
+    from .conftest import URDF
+
+    urdf, tip, extra = tmp_path / "arm.urdf", "ee", []
+    text = URDF.read_text()
+    dup = '<joint name="dup" type="fixed"><parent link="base"/><child link="{0}"/></joint>'
+    if case == "tip is the root":
+        tip = "base"
+    elif case == "tip is the base":
+        tip, extra = "link1", ["--base", "link1"]
+    elif case == "two parents":
+        text = text.replace("</robot>", dup.format("ee") + "</robot>")
+    elif case == "a dangling joint":
+        text = text.replace("</robot>", dup.format("nowhere") + "</robot>")
+    if case == "too large":
+        with open(urdf, "wb") as f:  # sparse: the size is refused before anything is read
+            f.truncate(20 * 2**20 + 1)
+    elif case == "a fifo":
+        os.mkfifo(urdf)
+    else:
+        urdf.write_text(text)
+    out = tmp_path / "x.yaml"
+    assert init_main([str(urdf), "--tip", tip, *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "fdi-init: error: " + message.format(urdf=urdf) and not out.exists()

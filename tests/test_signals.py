@@ -36,10 +36,25 @@ def _command(entry: str, *args: str) -> list[str]:
     return [sys.executable, "-c", code, *args]
 
 
+def _handles_sigterm(pid: int) -> bool:
+    """The process catches SIGTERM: fdi's entry point has installed its handlers (the
+    interpreter's own start-up, before any of fdi runs, is the documented exception)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return True  # gone already: the signal is sent, and the test sees what it did
+    caught = int(next(ln for ln in status.splitlines() if ln.startswith("SigCgt:")).split()[1], 16)
+    return bool(caught >> (signal.SIGTERM - 1) & 1)
+
+
 def _signalled(cmd: list[str], sig: int, delay: float, cwd: Path) -> tuple[int, str]:
+    """Start cmd, wait until fdi handles signals, then ``delay`` [s] more, and signal it."""
     proc = subprocess.Popen(
         cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=cwd
     )
+    deadline = time.monotonic() + 60
+    while not _handles_sigterm(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.002)
     time.sleep(delay)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=300)
@@ -47,7 +62,9 @@ def _signalled(cmd: list[str], sig: int, delay: float, cwd: Path) -> tuple[int, 
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-@pytest.mark.parametrize("delay", [0.05, 0.6, 1.8])  # [s] imports, compiling, simulating
+# [s] after the handlers are in: while numpy and Pinocchio load, numba loads its cache or
+# compiles, the runs go
+@pytest.mark.parametrize("delay", [0.0, 0.4, 1.5])
 def test_a_signal_on_a_busy_machine_is_one_line_and_its_exit_code(sig, code, delay, busy, tmp_path):
     out = tmp_path / "run"
     cmd = _command("sim", "--robot", str(REAL), "--out", str(out), "--no-plots")
@@ -62,6 +79,6 @@ def test_ctrl_c_while_a_campaign_starts_on_a_busy_machine_is_130(busy, tmp_path)
     spec = tmp_path / "spec.yaml"
     spec.write_text(f"base: {REAL}\nruns: 8\nchunk: 1\nset: {{simulation.horizon: 2.0}}\n")
     cmd = _command("campaign", str(spec), "--out", str(tmp_path / "o"), "--workers", "1")
-    rc, err = _signalled([*cmd, "--no-progress", "--no-plots"], signal.SIGINT, 3.0, tmp_path)
+    rc, err = _signalled([*cmd, "--no-progress", "--no-plots"], signal.SIGINT, 2.5, tmp_path)
     assert rc == 130, err
     assert "Traceback" not in err, err
