@@ -216,7 +216,10 @@ def test_the_streaming_observer_replays_the_loops_diagnosis():
     assert not skipped.valid and np.array_equal(skipped.residual, est.residual)
     with pytest.raises(fdi.FdiError) as e:
         obs.update(0.5, s["q"][-1], s["v_measured"][-1], s["tau"][-1], s["f_measured"][-1])
-    assert str(e.value) == f"t: got 0.5 after {float(s['t'][-1])!r}, expected increasing times [s]"
+    assert str(e.value) == (
+        f"update: t = 0.5 s is not after the previous sample's {float(s['t'][-1]) + 1e-3!r} "
+        "s; timestamps must increase"  # the skipped sample's: after an invalid one too
+    )
 
 
 def test_a_declared_velocity_noise_keeps_a_noisy_healthy_arm_quiet():

@@ -25,9 +25,11 @@ import secrets
 import shutil
 import signal
 import stat
+import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 from ..core.errors import FdiError
 
@@ -57,6 +59,7 @@ class Interrupted(KeyboardInterrupt):
 
 _last_signal = [int(signal.SIGINT)]  # the signal behind the latest interrupt
 _received: list[int] = []  # every SIGINT or SIGTERM the handler saw, in order
+_hooked: list[bool] = []  # the unraisable hook is in place
 
 
 def exit_code(exc: BaseException) -> int:
@@ -79,9 +82,24 @@ def signal_received() -> int | None:
     return _received[0] if _received else None
 
 
+def _unraisable(hook: Any) -> Any:
+    def unraisable(info: Any) -> None:
+        # an interrupt raised where Python cannot raise it (a callback, a destructor) is
+        # "ignored" with a traceback: it is noted (signal_received), and the command ends
+        # with its code; say nothing more of it
+        if isinstance(info.exc_value, KeyboardInterrupt) and _received:
+            return
+        hook(info)
+
+    return unraisable
+
+
 def terminate_as_interrupt() -> None:
     """From now on SIGTERM raises ``Interrupted`` (a KeyboardInterrupt) in the main thread,
     and both it and SIGINT are remembered for the exit code."""
+    if not _hooked:
+        sys.unraisablehook = _unraisable(sys.unraisablehook)
+        _hooked.append(True)
     with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
         signal.signal(signal.SIGTERM, _interrupt)
         signal.signal(signal.SIGINT, _interrupt)

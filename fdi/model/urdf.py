@@ -62,16 +62,19 @@ def build_urdf(path: Path) -> pin.Model:
         text = path.read_bytes()  # readable: Pinocchio's own error would not say so
     except OSError as exc:
         raise ModelError(f"URDF {str(path)!r} cannot be read: {exc.strerror or exc}") from None
-    _check_tree(path, text)
     try:
         with _captured_stderr() as err:
             model = pin.buildModelFromUrdf(str(path))
     except (ValueError, RuntimeError) as exc:
-        # urdfdom's own words, without the C++ source locations it appends
+        # urdfdom's own words, without the C++ source locations it appends; when it said
+        # nothing (Pinocchio's own error), what is wrong with the tree, if anything
         lines = [ln.strip() for ln in (err[0] if err else "").splitlines()]
         lines = [ln.removeprefix("Error:").strip() for ln in lines if not ln.startswith("at line")]
-        reason = "; ".join(ln for ln in lines if ln) or str(exc)
-        raise ModelError(f"malformed URDF {str(path)!r}: {reason}") from None
+        reason = "; ".join(ln for ln in lines if ln)
+        if not reason:
+            _check_tree(path, text)
+        raise ModelError(f"malformed URDF {str(path)!r}: {reason or exc}") from None
+    _check_tree(path, text)  # a tree Pinocchio took, links with two parents and all
     return model
 
 
