@@ -142,8 +142,9 @@ def test_design_null_space_identity_and_errors():
         ),
         (
             "a dangling joint",
-            "URDF '{urdf}': joint 'dup' names the child link 'nowhere', which "
-            "the URDF does not have",
+            # urdfdom's own words, passed on
+            "malformed URDF '{urdf}': Failed to build tree: child link [nowhere] of joint "
+            "[dup] not found",
         ),
         ("too large", "URDF '{urdf}': 20971521 bytes, expected a URDF of at most 20971520"),
         ("a fifo", "URDF '{urdf}' is not a regular file (a device or a FIFO)"),
