@@ -69,8 +69,7 @@ def main() -> None:
             path = Path(tmp) / f"{arm}.yaml"
             path.write_text(spec_text(arm, args.runs))
             spec = load_campaign(path)
-            # compile the threaded loop outside the timing: the campaign's workers only
-            # load their (serial) loop from the warm cache
+            # load the compiled loop outside the timing, as the campaign's workers do
             simulate_batch([spec.config(0)[0]] * 2, "fault", workers=args.workers)
             t0 = time.perf_counter()
             configs = [spec.config(i)[0] for i in range(spec.runs) for _ in spec.scenarios]

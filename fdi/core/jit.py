@@ -5,8 +5,9 @@ processes load it in about two seconds instead of compiling for a minute), relea
 GIL, and switches off numba's reference counting. The kernels allocate nothing and write
 into arrays their callers own, so they need no reference counting; with it, every read of
 an array inside a record costs an atomic increment and decrement, which cost more than
-the arithmetic (3.1 against 1.7 us for the paper arm's model terms, measured here). A
-function that allocates and spreads work over threads (the batch driver) uses ``parallel``.
+the arithmetic (3.1 against 1.7 us for the paper arm's model terms, measured here).
+Batches run the one compiled loop on Python threads (``fdi.sim.batch``), so there is no
+second, parallel loop to compile.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numba
 import numpy as np
 from numba import njit
 
-__all__ = ["CACHE_DIR", "as_array", "entry_point", "kernel", "parallel", "source_digest"]
+__all__ = ["CACHE_DIR", "as_array", "entry_point", "kernel", "source_digest"]
 
 
 PACKAGE = Path(__file__).resolve().parents[1]  # the fdi package: core/ is one level down
@@ -59,7 +60,6 @@ numba.config.CACHE_DIR = CACHE_DIR  # type: ignore[attr-defined]  # set by numba
 
 # _nrt is numba's private switch of its reference counting (checked on the pinned versions)
 kernel = njit(cache=True, nogil=True, _nrt=False)  # type: ignore[call-overload]
-parallel = njit(cache=True, nogil=True, parallel=True)
 
 
 def as_array(a: object, dtype: type = float) -> np.ndarray:

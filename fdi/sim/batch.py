@@ -1,30 +1,33 @@
-"""Batches of runs on the compiled engine: many parameter sets in one compiled call, the
-runs spread over threads.
+"""Batches of runs on the compiled engine, spread over threads.
 
 ``vary`` makes the config of one run from a base config and per-run values (posture,
 fault, seed) without reading any file, designing the observer's gains again at a new
 posture when the base config designs them. ``simulate_batch`` builds the runs and
-advances them together. A run inside a batch is bit for bit the run alone: runs share
-nothing writable, and nothing in the arithmetic depends on the batch or the threads.
+advances them on ``workers`` Python threads, each running the one compiled loop
+(``fdi.sim.compiled_engine.advance``), which releases the GIL: as fast as a loop that
+numba parallelises itself (measured here), with no second loop to compile and no typed
+list to build in every process. A run inside a batch is bit for bit the run alone: runs
+share nothing writable, and nothing in the arithmetic depends on the batch or the threads.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
+import os
+import threading
 import time
 from collections.abc import Sequence
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 
 import numpy as np
-from numba import get_num_threads, set_num_threads
-from numba.typed import List
 
 from ..core.errors import FdiError, SimulationError
 from ..model.robot import Robot
 from ..model.spec import RobotSpec
 from ..observers.gains import design_gamma, design_lambda
 from .checks import warn_substeps
-from .compiled_engine import advance, advance_batch
+from .compiled_engine import advance
 from .experiment import Config
 from .run import OK, RunResult, RunSetup
 from .scenarios import CHUNK, execute, result
@@ -77,8 +80,8 @@ def simulate_batch(
     robots: dict[RobotSpec, Robot] | None = None,
 ) -> list[RunResult]:
     """Run each config (in its scenario: one for all, or one per config) on the compiled
-    engine, ``workers`` threads at a time (default: numba's, the number of cores); with
-    one worker, one run after the other on this thread, with no threaded loop to compile.
+    engine, ``workers`` threads at a time (default: the number of cores); with one worker,
+    one run after the other on this thread.
 
     Runs whose arm the compiled kernels do not handle run one after the other on the
     reference engine (said once, in one line). record: keep the time series (memory grows
@@ -111,32 +114,33 @@ def simulate_batch(
 
 
 def _advance_together(setups: list[RunSetup], workers: int | None) -> dict[int, bool]:
-    runs = List()
-    for s in setups:
-        try:
-            runs.append(s.run)
-        except Exception as exc:  # numba refuses a run of another shape of record
-            raise FdiError(
-                "simulate_batch: every run of a batch needs as many observers as the first "
-                f"({len(setups[0].run.params.observers)}); {exc}"
-            ) from None
-    advance(setups[0].run, 0)  # compile (or load) the single-run loop outside the timing
-    steps = max(s.run.params.steps for s in setups)
-    before = get_num_threads()
-    if workers is not None:
-        set_num_threads(max(1, min(int(workers), before)))
+    """Advance the runs on ``workers`` threads, a chunk of samples per call, so that a
+    KeyboardInterrupt in this thread stops every run between two chunks."""
+    advance(setups[0].run, 0)  # compile (or load) the loop once, outside the timing
+    threads = max(1, min(int(workers or os.cpu_count() or 1), len(setups)))
+    stop = threading.Event()
+
+    def work(setup: RunSetup) -> None:
+        R = setup.run
+        steps = R.params.steps
+        while int(R.status[0]) < steps and R.status[1] == OK and not stop.is_set():
+            advance(R, min(int(R.status[0]) + CHUNK, steps))
+
     start = time.perf_counter()
     completed = True
-    try:
-        k = 0
-        while k < steps:
-            k = min(k + CHUNK, steps)
-            advance_batch(runs, k)
-    except KeyboardInterrupt:
-        completed = False
-    finally:
-        set_num_threads(before)
-        wall = time.perf_counter() - start
+    with ThreadPoolExecutor(threads, thread_name_prefix="fdi-run") as pool:
+        futures = [pool.submit(work, s) for s in setups]
+        try:
+            pending = set(futures)
+            while pending:  # a timeout, so that Ctrl-C reaches this thread
+                done, pending = wait(pending, timeout=0.1, return_when=FIRST_EXCEPTION)
+                for f in done:
+                    f.result()  # an error of the loop itself: raised here
+        except KeyboardInterrupt:
+            completed = False
+            stop.set()
+            wait(futures)  # each stops at the end of its chunk
+    wall = time.perf_counter() - start
     for s in setups:
         s.wall = wall / len(setups)  # a batch's wall time, shared evenly among its runs
     return {id(s): completed and s.run.status[1] == OK for s in setups}

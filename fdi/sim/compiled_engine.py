@@ -1,6 +1,6 @@
 """The compiled engine: a whole closed-loop run (model terms, observers, force and fault,
-controller, RK4 plant, metrics and recording) in one compiled loop, and batches of runs in
-parallel threads.
+controller, RK4 plant, metrics and recording) in one compiled loop, which releases the GIL
+(``fdi.sim.batch`` runs many on Python threads).
 
 A run is a ``fdi.sim.run.Run`` of plain arrays that the loop advances in place, a chunk of
 samples at a time (``advance``), so the caller can stop between chunks (Ctrl-C) and keep what is
@@ -11,18 +11,14 @@ batch or the thread count, so a run inside a batch is bit for bit the run alone.
 from __future__ import annotations
 
 import math
-from typing import Any
 
-import numpy as np
-from numba import prange
-
-from ..core.jit import kernel, parallel
+from ..core.jit import kernel
 from ..model.rigid_body import difference, terms
 from ..world.plant import plant_step
 from .loop import control_step, sample_time
 from .run import NON_FINITE, SINGULAR_MASS, Run
 
-__all__ = ["advance", "advance_batch"]
+__all__ = ["advance"]
 
 
 @kernel
@@ -93,10 +89,3 @@ def advance(R: Run, k_end: int) -> None:
             R.status[1], R.status[2], R.status[3] = NON_FINITE, t + dt, big
             break
     R.status[0] = k
-
-
-@parallel
-def advance_batch(runs: Any, k_end: int) -> None:  # runs: a numba typed List of Run
-    """Advance every run of a typed list to k_end, runs spread over the threads."""
-    for i in prange(len(runs)):
-        advance(runs[np.int64(i)], k_end)
