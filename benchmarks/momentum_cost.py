@@ -1,6 +1,7 @@
 """What the momentum observer and its diagnosis cost in the loop: each shipped config's
-10 s fault scenario on the compiled engine, best of 3 (compilation excluded), without and
-with ``momentum_observer: {gain: 100}``, side by side in one process.
+10 s fault scenario on the compiled engine, best of 3 (compilation excluded), with the
+momentum observer as shipped and with ``momentum_observer: {enabled: false}``, side by
+side in one process.
 
     python momentum_cost.py [--arms reyes_kelly panda ur5 kinova]
 """
@@ -28,8 +29,8 @@ def main() -> None:
     print("| arm | without: x real time | with: x real time | cost of the observer [us/step] |")
     print("|---|---|---|---|")
     for arm in args.arms:
-        plain = load_config(CONFIGS / f"{arm}.yaml")
-        with_mo = load_config(CONFIGS / f"{arm}.yaml", ["momentum_observer={gain: 100.0}"])
+        plain = load_config(CONFIGS / f"{arm}.yaml", ["momentum_observer={enabled: false}"])
+        with_mo = load_config(CONFIGS / f"{arm}.yaml")
         steps = plain.simulation.steps
         a, b = best_wall(plain), best_wall(with_mo)
         horizon = plain.simulation.horizon

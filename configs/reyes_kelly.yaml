@@ -43,6 +43,11 @@ accommodation:                   # Section 4.3
   activation: after_detection
   correct_feedforward: true
 
+momentum_observer:               # sensor fault or contact (docs/contact.md); on by default
+  gain: 100.0                    # K [1/s]: the residual's time constant is 10 ms
+  margin: 0.1                    # 10 % over the bound
+  hold: 0.02                     # [s] a change of the diagnosis holds after 20 ms
+
 interaction:                     # Section 5.1: f_ext,i = 30 tanh(0.2 t) [N]
   kind: tanh
   amplitude: 30.0

@@ -37,6 +37,8 @@ observer:
 
 accommodation: {activation: after_detection, correct_feedforward: true}
 
+momentum_observer: {gain: 100.0, margin: 0.1, hold: 0.02}   # sensor fault or contact (docs/contact.md)
+
 interaction: {kind: tanh, amplitude: [20.0, 15.0, -10.0], rate: 0.2}
 
 trajectory: {kind: hold}

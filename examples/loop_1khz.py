@@ -1,14 +1,16 @@
-"""A 1 kHz control loop with the fault observer inside, against a simulated arm.
+"""A 1 kHz control loop with both observers inside, against a simulated arm.
 
 What an integrator writes around fdi on a real robot, with the robot replaced by a
 simulation of the paper's arm (``pin.aba`` and RK4 at 1 ms, with its Coulomb
 friction): each millisecond, read the state and the wrist sensor, take the sample into
-the observer (the torque applied over the period that just ended), subtract the estimate
-from the reading once the alarm latched, and send the impedance controller's torque. The
+the momentum observer and then the fault observer (the torque applied over the period that
+just ended; the fault observer learns only what the first holds a sensor fault), subtract
+the estimate from the reading once a sensor fault is confirmed, and send the impedance
+controller's torque. The
 interaction force is the paper's f_ext = 30 tanh(0.2 t) N per axis; the sensor gains a
 bias of [10, 8] N at 2 s, and one reading in a thousand is NaN (a dropped packet). The
 loop is paced to the wall clock (``--no-pace`` runs it as fast as it can) and reports the
-observer's share of each period.
+observers' share of each period.
 
     python examples/loop_1khz.py [--seconds 4] [--no-pace]
 """
@@ -63,6 +65,11 @@ def main() -> None:
     cfg = fdi.load_config(ROOT / "configs" / "reyes_kelly.yaml")
     robot = cfg.robot.build()
     observer = fdi.FaultObserver(robot, cfg.observer)
+    # the momentum observer tells a sensor fault from a person pushing the arm: the PI
+    # estimate learns only from a sensor fault, and is subtracted only once it is confirmed
+    contact = fdi.ContactObserver(robot, cfg.momentum, DT, cfg.observer.stream)
+    observer.check_declarations = False  # the contact observer checks them, and tells a
+    # fault's onset from a force faster than declared
     controller = fdi.ImpedanceController(robot, cfg.controller, DT, cfg.simulation.q0)
     q, v = np.array(cfg.simulation.q0), np.zeros(robot.nv)
     p0 = robot.ee_position(q)
@@ -84,12 +91,13 @@ def main() -> None:
             reading = np.full(robot.m, np.nan)
         # diagnose
         t0 = time.perf_counter()
-        est = observer.update(t, q, v, tau_prev, reading)  # its own compiled model terms
+        c = contact.update(t, q, v, tau_prev, reading)
+        est = observer.update(t, q, v, tau_prev, reading, may_adapt=c.may_adapt)
         spent.append(time.perf_counter() - t0)
         terms = robot.terms(q, v)  # the controller's (Pinocchio)
-        # act: accommodate after the alarm, and hold the reading when it was invalid
+        # act: accommodate a confirmed sensor fault, and hold the reading when it was invalid
         f = reading if est.valid else np.zeros(robot.m)
-        if est.alarm:
+        if c.accommodate:
             f = f - est.w
         out = controller.step(q, v, terms, hold, f, f)
         tau_prev = out.tau
@@ -97,7 +105,7 @@ def main() -> None:
             late += 1
         q, v = simulated_arm(robot, q, v, out.tau, f_ext)
     spent_us = 1e6 * np.array(spent)
-    print(f"{steps} periods of 1 ms; the observer's update (its model terms included) took:")
+    print(f"{steps} periods of 1 ms; both observers' updates (model terms included) took:")
     p50, p99, p999 = np.percentile(spent_us, [50, 99, 99.9])
     print(f"  p50 {p50:.1f} us, p99 {p99:.1f} us, p99.9 {p999:.1f} us, max {spent_us.max():.1f} us")
     if not args.no_pace:
@@ -105,7 +113,8 @@ def main() -> None:
     det = observer.detection_time
     print(
         f"bias {BIAS.tolist()} N at {ONSET} s: detected at {det} s, estimate "
-        f"{np.round(observer.w, 2).tolist()} N, sensor ok: {observer.sensor_ok}"
+        f"{np.round(observer.w, 2).tolist()} N, sensor ok: {observer.sensor_ok}, diagnosis: "
+        f"{contact.outcome().diagnosis} at {contact.outcome().time} s"
     )
 
 

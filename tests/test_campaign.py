@@ -22,6 +22,7 @@ import fdi
 from fdi.campaign.report import percentiles, wilson
 from fdi.campaign.runner import campaign
 from fdi.campaign.spec import load_campaign
+from fdi.campaign.store import summary_columns
 from fdi.cli.campaign import main as campaign_main
 from fdi.core.errors import ConfigError
 
@@ -191,7 +192,10 @@ def test_a_campaign_on_a_local_cluster_gives_the_runs_alone(small):
     for i in clean[:2]:
         cfg, _, _ = spec.config(i)
         for r in [r for r in rows if r["run"] == i]:
-            alone = fdi.simulate(cfg, r["scenario"], record=False).summary.to_dict()
+            # the fields of no flat column (the diagnosis' changes, the declarations) as JSON
+            alone = summary_columns(
+                fdi.simulate(cfg, r["scenario"], record=False).summary.to_dict()
+            )
             assert {k: r[k] for k in alone if k not in TIMING} == {
                 k: v for k, v in alone.items() if k not in TIMING
             }

@@ -239,8 +239,8 @@ def test_a_declared_velocity_noise_keeps_a_noisy_healthy_arm_quiet():
 
 def test_fdi_diagnose_tells_the_contact_in_a_log(tmp_path, capsys):
     # fdi-sim's log of a contact run through fdi-diagnose with the same config: the same
-    # diagnosis, time and link as the simulator; without the momentum observer, the paper's
-    # answer (the PI observer's alarm is a sensor fault)
+    # diagnosis, time and link as the simulator; with the momentum observer turned off, the
+    # paper's answer (the PI observer's alarm is a sensor fault)
     from fdi.cli.diagnose import main as diagnose_main
 
     touch = _contact("panda_link5", "[0.05, 0.0, 0.0]", "[0.0, 60.0, 0.0]")
@@ -262,6 +262,150 @@ def test_fdi_diagnose_tells_the_contact_in_a_log(tmp_path, capsys):
         .endswith(f"diagnosis: contact ({sim['contact_link']})")
     )
     plain = tmp_path / "plain"
-    assert diagnose_main([log, "--config", str(PANDA), "--out", str(plain), "--no-plots"]) == 0
+    alone = "--set=momentum_observer={enabled: false}"
+    assert (
+        diagnose_main([log, "--config", str(PANDA), "--out", str(plain), "--no-plots", alone]) == 0
+    )
     p = json.loads((plain / "summary.json").read_text())
     assert p["diagnosis"] == ("sensor_fault" if p["detected"] else "none")
+
+
+# --- issue 22: positive evidence from the reading, nothing learned from a contact ---------
+
+ISSUE = ["simulation.horizon=1.5", "fault.onset=1.0"]  # the shipped observer, as it ships
+
+
+def _run(over: list[str], scenario: str = "healthy"):
+    return fdi.simulate(load_config(PANDA, [*ISSUE, *over]), scenario)
+
+
+def _never_a_sensor_fault(s) -> None:
+    assert s.diagnosis != "sensor_fault"
+    assert all(d != "sensor_fault" for _, d in s.diagnosis_changes), s.diagnosis_changes
+
+
+def test_every_shipped_config_runs_the_momentum_observer():
+    for path in sorted(CONFIGS.glob("*.yaml")):
+        assert load_config(path).momentum is not None, path.name
+    off = load_config(PANDA, ["momentum_observer={enabled: false}"])
+    assert off.momentum is None
+    s = fdi.simulate(load_config(PANDA, [*ISSUE, "momentum_observer={enabled: false}"]), "fault")
+    assert s.summary.diagnosis == "sensor_fault" and s.summary.declarations is None
+
+
+def test_an_impact_at_the_tool_is_no_sensor_fault_and_nothing_is_learned():
+    # 100 N for 20 ms at the tool: the sensor measures it, so the joint torques agree with
+    # the reading's jump; the PI observer's residual crosses (its alarm is not the diagnosis)
+    r = _run(["interaction={kind: step, amplitude: [100.0, 0.0, 0.0], onset: 1.0, duration: 0.02}"])
+    _never_a_sensor_fault(r.summary)
+    assert r.series["alarm"].any()
+    assert r.summary.fault_estimate_final == [0.0, 0.0, 0.0]
+    assert not r.series["accommodating"].any()
+
+
+def test_a_contact_that_ends_leaves_the_estimate_where_it_was():
+    # 30 N on link 4 for 0.3 s: seen, never a sensor fault, and once it ends the diagnosis
+    # goes back to none with w within 0.5 N of its value before the contact (here: 0)
+    r = _run(
+        [_contact("panda_link4", "[0.05, 0.0, 0.0]", "[0.0, 0.0, -30.0]")[:-1] + ", duration: 0.3}"]
+    )
+    s = r.summary
+    _never_a_sensor_fault(s)
+    assert s.diagnosis in ("contact", "ambiguous") and 1.0 <= s.diagnosis_time < 1.05
+    assert s.diagnosis_final == "none" and s.diagnosis_changes[-1][0] >= 1.3
+    w, t = r.series["w"], r.series["t"]
+    assert np.abs(w[-1] - w[np.searchsorted(t, 1.0) - 1]).max() < 0.5  # [N]
+    assert r.series["alarm"].any()  # the PI observer alone would have learned it
+
+
+def test_a_push_on_the_sensors_own_link_is_a_contact_there():
+    # before the sensor on its link: the reading does not see it, a hypothesis does
+    s = _run([_contact("panda_link7", "[0.0, 0.05, 0.02]", "[30.0, 0.0, 0.0]")]).summary
+    _never_a_sensor_fault(s)
+    assert s.diagnosis == "contact" and s.contact_link == "panda_link7"
+    assert s.contact_links[-1] == "panda_link7"
+
+
+def test_a_drift_has_no_jump_and_is_ambiguous_never_accommodated():
+    # 20 N reached over 0.5 s: no reading jump to prove it a sensor fault; the safe side
+    r = _run(
+        ["fault={kind: drift, onset: 1.0, value: [20.0, 16.0, -12.0], duration: 0.5}"], "fault"
+    )
+    s = r.summary
+    _never_a_sensor_fault(s)
+    assert s.diagnosis == "ambiguous" and s.fault_estimate_final == [0.0, 0.0, 0.0]
+    assert r.series["alarm"].any()
+
+
+def test_a_bias_is_learned_as_well_as_the_paper_observer_learns_it():
+    # the gate holds the adaptation back until the reading's jump is accepted as a bias (a
+    # few ms): at the paper's arm, 10 s, the identification error within 0.3 N of the PI
+    # observer alone's
+    cfg = CONFIGS / "reyes_kelly.yaml"
+    gated = fdi.simulate(load_config(cfg), "fault", record=False).summary
+    alone = load_config(cfg, ["momentum_observer={enabled: false}"])
+    paper = fdi.simulate(alone, "fault", record=False).summary
+    assert gated.diagnosis == gated.diagnosis_final == "sensor_fault"
+    assert abs(gated.identification_error_final - paper.identification_error_final) < 0.3
+
+
+def test_a_force_faster_than_declared_is_reported_and_warned_in_one_line(caplog):
+    # a 100 N step of the person's force: 1e5 N/s against the declared 2000 N/s
+    step = "interaction={kind: step, amplitude: [100.0, 0.0, 0.0], onset: 1.0}"
+    cfg = load_config(PANDA, [*ISSUE, step])
+    r = fdi.simulate(cfg, "healthy")
+    rate = r.summary.declarations["force_rate"]
+    assert rate["exceeded_samples"] == 1 and rate["first_exceeded"] == pytest.approx(1.0, abs=1e-12)
+    assert rate["observed"][0] == pytest.approx(1.0e5, rel=1e-9) and rate["declared"][0] == 2000.0
+    line = (
+        "healthy: the force rate exceeded its declaration (uncertainty.force_rate) on 1 "
+        "samples from t = 1 s: observed 1e+05 N/s, declared 2000 N/s (axis 0); the "
+        "thresholds built on it are not bounds there"
+    )
+    from fdi.sim.checks import run_warnings
+
+    assert line in run_warnings(cfg, cfg.robot.build(), {"healthy": r})
+    # the streaming observer says the same once, on the fdi logger, when it is committed
+    s = r.series
+    obs = fdi.ContactObserver(cfg.robot.build(), cfg.momentum, cfg.simulation.dt)
+    with caplog.at_level("WARNING", logger="fdi"):
+        for k in range(len(s["t"])):
+            obs.update(
+                s["t"][k],
+                s["q"][k],
+                s["v_measured"][k],
+                s["tau"][k - 1] if k else None,
+                s["f_measured"][k],
+            )
+    said = [rec.getMessage() for rec in caplog.records if "force rate" in rec.getMessage()]
+    assert said == ["fdi: " + line.removeprefix("healthy: ")]
+    d = obs.declarations()
+    assert {k: d[k] for k in ("force_rate", "force_noise")} == {
+        k: r.summary.declarations[k] for k in ("force_rate", "force_noise")
+    }
+    # the velocity check reads the model acceleration: Pinocchio's here, the compiled one there
+    v = r.summary.declarations["velocity_noise"]
+    assert_close(d["velocity_noise"]["observed"], v["observed"], rtol=0.0, atol=1e-12)
+
+
+def test_a_bias_onset_is_not_counted_against_the_force_rate():
+    # the reading's jump at a bias' onset proved a sensor fault: no force went that fast
+    s = _run([], "fault").summary
+    assert s.diagnosis == "sensor_fault"
+    assert s.declarations["force_rate"]["exceeded_samples"] == 0
+    assert max(s.declarations["force_rate"]["observed"]) < 2000.0
+
+
+def test_a_step_of_the_persons_force_lasts_its_duration():
+    from fdi.world.interaction import Step
+
+    sec_step = load_config(
+        PANDA, ["interaction={kind: step, amplitude: [1.0, 2.0, 3.0], onset: 0.5, duration: 0.02}"]
+    ).interaction
+    assert isinstance(sec_step, Step) and sec_step.duration == 0.02
+    with pytest.raises(fdi.ConfigError) as e:
+        load_config(
+            PANDA,
+            ["interaction={kind: step, amplitude: [1.0, 2.0, 3.0], onset: 0.5, duration: 0.0}"],
+        )
+    assert str(e.value).startswith("interaction.duration: got 0.0, expected a number > 0")

@@ -153,9 +153,16 @@ def test_correcting_the_feedforward_is_what_removes_the_fault():
 
 
 def test_activation_always_accommodates_from_the_first_sample():
-    over = ["simulation.horizon=0.6", "fault.onset=0.3", "accommodation.activation=always"]
+    # the paper's policy alone: with the momentum observer, only a confirmed sensor fault is
+    # accommodated, whichever the activation (tests/test_contact.py)
+    over = [
+        "simulation.horizon=0.6",
+        "fault.onset=0.3",
+        "accommodation.activation=always",
+        "momentum_observer={enabled: false}",
+    ]
     r = fdi.simulate(load_config(IDEAL, [*over, "observer.gate=none"]), "accommodated", ideal=True)
     assert r.series["accommodating"].all()
-    after = fdi.simulate(load_config(IDEAL, over[:2]), "accommodated", ideal=True)
+    after = fdi.simulate(load_config(IDEAL, [*over[:2], over[3]]), "accommodated", ideal=True)
     assert not after.series["accommodating"][r.series["t"] < 0.3].any()
     assert after.series["accommodating"][-1]

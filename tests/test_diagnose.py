@@ -35,9 +35,13 @@ def run():
 
 
 def _same_as_simulator(d: fdi.Diagnosis, result) -> None:
-    for key in ("w", "residual", "threshold", "dead_zone", "alarm"):
+    # both observers, the momentum one first, as the loop runs them: the estimate learns
+    # only where the diagnosis is a sensor fault, the same samples in both
+    for key in ("w", "residual", "threshold", "dead_zone", "alarm", "diagnosis"):
         assert np.array_equal(d.series[key], result.series[key]), key
     assert d.summary["detection_time"] == result.summary.detection_time
+    for key in ("diagnosis", "diagnosis_time", "diagnosis_final", "contact_link"):
+        assert d.summary[key] == getattr(result.summary, key), key
 
 
 @pytest.mark.parametrize("name", ["log.csv", "log.csv.gz", "log.parquet", "mcap", "sqlite3"])
@@ -51,7 +55,7 @@ def test_every_format_replays_the_simulator_bit_for_bit(run, tmp_path, name):
     back = read_log(path, robot, COLUMNS, LogConfig())
     for a, b in zip(back[:5], log[:5], strict=True):
         assert np.array_equal(a, b)
-    _same_as_simulator(fdi.diagnose(back, robot, cfg.observer), result)
+    _same_as_simulator(fdi.diagnose(back, robot, cfg.observer, momentum=cfg.momentum), result)
 
 
 def test_columns_are_matched_by_name(run):
@@ -123,7 +127,7 @@ def test_a_bag_is_matched_by_joint_name_and_stamp(run, tmp_path):
     assert np.all(np.isnan(back.wrench[dropped])) and np.array_equal(
         back.wrench[~dropped], log.wrench[~dropped]
     )
-    d = fdi.diagnose(back, robot, cfg.observer)
+    d = fdi.diagnose(back, robot, cfg.observer, momentum=cfg.momentum)
     assert d.summary["invalid_samples"] == dropped.sum() and d.summary["sensor_ok_final"]
     assert abs(d.summary["detection_time"] - result.summary.detection_time) <= 1.0e-3 + 1e-12
     with pytest.raises(fdi.LogError, match=r"no topic '/joint_states'; the bag has /arm/joint"):
@@ -136,7 +140,7 @@ def test_torque_without_gravity_gets_gravity_back(run):
     table = to_table(robot, log._replace(tau=log.tau - g))
     back = from_table(table, robot, COLUMNS, LogConfig(torque="without_gravity"), "franka")
     assert_close(back.tau, log.tau, rtol=0, atol=1e-12)
-    d = fdi.diagnose(back, robot, cfg.observer)
+    d = fdi.diagnose(back, robot, cfg.observer, momentum=cfg.momentum)
     assert d.summary["detection_time"] == result.summary.detection_time
     assert_close(d.series["w"], result.series["w"], rtol=0, atol=1e-6)
 
@@ -169,7 +173,13 @@ def test_a_reading_in_the_sensor_frame_gives_the_same_diagnosis(run):
         m_s = -S.rotation.T @ np.cross(S.translation - E.translation, F) + np.cross(com, hold)
         reading[k] = -np.concatenate([f_s, m_s])  # on_sensor: the tool side's wrench
     sensor = SensorConfig(frame="ft", reports="wrench_on_sensor", tool_mass=mass, tool_com=com)
-    d = fdi.diagnose(log._replace(wrench=reading, columns=WRENCH), robot, cfg.observer, sensor)
+    d = fdi.diagnose(
+        log._replace(wrench=reading, columns=WRENCH),
+        robot,
+        cfg.observer,
+        sensor,
+        momentum=cfg.momentum,
+    )
     assert_close(d.series["f"], log.wrench, rtol=0, atol=1e-10)
     assert d.summary["detection_time"] == result.summary.detection_time
     assert_close(d.series["w"], result.series["w"], rtol=0, atol=1e-6)

@@ -287,3 +287,16 @@ def test_the_architecture_doc_is_drawn_from_the_code():
         modules = {p.stem for p in (PACKAGE / folder).glob("*.py")} - {"__init__"}
         named = set(re.findall(r"`(\w+)`", rooms[folder]))
         assert modules <= named, (folder, sorted(modules - named))
+
+
+def test_editing_a_kernel_in_a_subpackage_changes_the_cache_key(tmp_path):
+    # the compiled kernels' cache folder is keyed by every module of every subpackage: a
+    # copy keys the same, and one edited kernel two levels down keys anew
+    from fdi.core.jit import source_digest
+
+    copy = tmp_path / "fdi"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert source_digest(copy) == source_digest(PACKAGE)
+    kernel = copy / "observers" / "momentum_kernel.py"
+    kernel.write_text(kernel.read_text() + "\n# edited\n")
+    assert source_digest(copy) != source_digest(PACKAGE)

@@ -195,6 +195,8 @@ def _replay(robot, cfg, s):
 def test_discrete_observer_matches_fine_step_continuous_integration():
     # the reference holds the force reading of the period's start, as the zero-order hold
     over = ["simulation.horizon=0.4", "fault.onset=0.1", "observer.gate=none"]
+    # the PI observer alone, learning from the first sample (no momentum observer's gate)
+    over.append("momentum_observer={enabled: false}")
     cfg = load_config(IDEAL, [*over, "observer.force_hold=zero_order"])
     run = fdi.simulate(cfg, "fault", ideal=True)
     robot = cfg.robot.build()

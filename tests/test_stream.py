@@ -22,8 +22,11 @@ ONSET = 1.0  # [s]
 
 @pytest.fixture(scope="module")
 def run():
+    # the PI observer alone, learning on every sample as the paper's (with the momentum
+    # observer's gate: tests/test_contact.py)
+    alone = "momentum_observer={enabled: false}"
     cfg = load_config(
-        CONFIGS / "reyes_kelly.yaml", ["simulation.horizon=2.0", f"fault.onset={ONSET}"]
+        CONFIGS / "reyes_kelly.yaml", ["simulation.horizon=2.0", f"fault.onset={ONSET}", alone]
     )
     result = fdi.simulate(cfg, "fault")
     robot = cfg.robot.build()

@@ -82,10 +82,15 @@ def test_the_papers_fault_is_still_detected_within_10_ms():
 @pytest.mark.parametrize("config", [REAL, CONFIGS / "ur5.yaml"], ids=["dead zone", "none"])
 def test_identification_converges_as_dt_shrinks(config):
     # the adaptation stops at the dead zone's boundary instead of jumping past it, so w
-    # tends to the continuous observer's as the period shrinks
+    # tends to the continuous observer's as the period shrinks (the PI observer alone: the
+    # momentum observer's gate holds the adaptation back until it accepts the bias)
     w = {}
     for dt in (1.0e-3, 2.5e-4):
-        over = ["simulation.horizon=3.0", f"simulation.dt={dt}"]
+        over = [
+            "simulation.horizon=3.0",
+            f"simulation.dt={dt}",
+            "momentum_observer={enabled: false}",
+        ]
         s = fdi.simulate(fdi.load_config(config, over), "fault", record=False).summary
         w[dt] = np.array(s.fault_estimate_final)
     assert np.abs(w[1.0e-3] - w[2.5e-4]).max() < 0.5  # [N]
@@ -103,10 +108,14 @@ def test_persistence_keeps_one_sample_outliers_from_the_alarm():
     # spikes of 500 N for one sample every 0.5 s: one sample over the threshold raises the
     # alarm, the gate opens and w learns the spike, which accommodation then makes worse
     # (docs/paper.md, "The alarm policy"); five samples in a row are needed with persistence
+    # (the PI observer's policy alone; with the momentum observer, as shipped, a spike is
+    # never a held sensor fault, and nothing is learned either: checked last)
     spikes = [
         "simulation.horizon=3.0",
         "fault={kind: spikes, onset: 1.0, value: 500.0, period: 0.5}",
     ]
+    shipped = fdi.load_config(REAL, spikes)
+    spikes.append("momentum_observer={enabled: false}")
     rms = lambda c: fdi.simulate(c, "accommodated", record=False).summary  # noqa: E731
     blind = rms(fdi.load_config(REAL, spikes))
     careful = rms(fdi.load_config(REAL, [*spikes, "observer.alarm.persistence=5"]))
@@ -119,6 +128,8 @@ def test_persistence_keeps_one_sample_outliers_from_the_alarm():
     assert careful.impedance_error_rms_after_fault == pytest.approx(
         unharmed.impedance_error_rms_after_fault, rel=1e-12
     )
+    guarded = rms(shipped)
+    assert guarded.fault_estimate_final == [0.0, 0.0] and guarded.diagnosis != "sensor_fault"
 
 
 def test_settled_accommodation_waits_for_a_still_estimate():

@@ -25,7 +25,7 @@ from ..sim.detectability import minimum_detectable_bias
 from ..sim.experiment import Config
 from ..sim.run import RunResult
 from .spec import FAULTY, CampaignSpec
-from .store import flatten
+from .store import flatten, summary_columns
 
 __all__ = ["detect_chunk", "error_text", "run_chunk"]
 
@@ -67,7 +67,7 @@ def _row(
     row["accommodation_benefit"] = None
     if result is not None:
         s = result.summary.to_dict()
-        row.update(s)
+        row.update(summary_columns(s))
         error = error or result.error
         if scenario in FAULTY and s["detected"] and true_axes is not None:
             row["isolation_correct"] = set(s["isolated_axes"]) == set(true_axes)

@@ -40,6 +40,22 @@ _TYPES = {
     "list[float]": pa.list_(pa.float64()),
     "list[str]": pa.list_(pa.string()),
 }
+# summary fields with no flat column (the diagnosis' changes, the declarations' report):
+# one JSON text column each
+_JSON = ("list[tuple[float, str]]", "dict[str, Any]")
+
+
+def _type(f: dataclasses.Field) -> str:
+    return str(f.type).replace(" | None", "")
+
+
+def summary_columns(summary: dict[str, Any]) -> dict[str, Any]:
+    """A summary's ``to_dict()`` as table cells: the fields of no flat type as JSON text."""
+    out = dict(summary)
+    for f in dataclasses.fields(Summary):
+        if _type(f) in _JSON and out.get(f.name) is not None:
+            out[f.name] = json.dumps(out[f.name], sort_keys=True)
+    return out
 
 
 def _columns(v: Vary) -> list[tuple[str, pa.DataType]]:
@@ -98,7 +114,8 @@ def run_schema(spec: CampaignSpec) -> pa.Schema:
         ("accommodation_benefit", pa.float64()),
     ]
     for f in dataclasses.fields(Summary):
-        fields.append((f.name, _TYPES[str(f.type).replace(" | None", "")]))
+        t = _type(f)
+        fields.append((f.name, pa.string() if t in _JSON else _TYPES[t]))
     return pa.schema(fields)
 
 

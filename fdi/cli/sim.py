@@ -79,8 +79,16 @@ def _row(r: RunResult) -> str:
         f" {s['false_alarms']:>6} {'[' + ', '.join(f'{x:.2f}' for x in w) + ']':>18}"
         f" {num('identification_error_final'):>9} {num('impedance_error_rms_after_fault', 1e3):>10}"
         f" {num('impedance_error_final', 1e3):>9} {num('realtime_factor', 1.0, '{:.1f}'):>6}"
-        f"  {s['diagnosis']}" + (f" ({s['contact_link']})" if s.get("contact_link") else "")
+        f"  {_diagnosis(s)}"
     )
+
+
+def _diagnosis(s: dict[str, Any]) -> str:
+    """The first diagnosis held, its link, and the final one when it changed since."""
+    text = s["diagnosis"] + (f" ({s['contact_link']})" if s.get("contact_link") else "")
+    if s.get("diagnosis_final", s["diagnosis"]) != s["diagnosis"]:
+        text += f", finally {s['diagnosis_final']}"
+    return text
 
 
 HEADER = (

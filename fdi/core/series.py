@@ -66,13 +66,16 @@ SERIES: tuple[Series, ...] = (
         "the momentum observer's residual: external torque the sensor does not explain",
     ),
     Series(
-        "momentum_ratio", "", "", "max over joints of the residual over its bound (1 + margin) b"
+        "momentum_ratio",
+        "",
+        "",
+        "max over joints of the residual over (1 + margin) b and a jump's sampling error",
     ),
     Series(
         "diagnosis",
         "",
         "",
-        "this sample's diagnosis: 0 none, 1 sensor fault, 2 contact, 3 ambiguous",
+        "the diagnosis held at this sample: 0 none, 1 sensor fault, 2 contact, 3 ambiguous",
     ),
 )
 # each series' index, by name (a misspelt name fails at import); the kernels use these

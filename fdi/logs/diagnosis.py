@@ -5,14 +5,14 @@
 torque applied over the period that ended at row k), the wrench converted to the task axes
 by the sensor model. Replaying a log that ``fdi-sim`` wrote reproduces the simulator's
 estimate and alarms bit for bit (tests/test_diagnose.py). With a momentum observer, a
-``ContactObserver`` takes the same samples and the summary's ``diagnosis`` tells a sensor
-fault from a contact.
+``ContactObserver`` takes each sample first, the summary's ``diagnosis`` tells a sensor
+fault from a contact, and the estimate learns only from a sensor fault.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -20,7 +20,6 @@ import numpy as np
 from ..core.series import Series
 from ..model.robot import Robot
 from ..model.sensor import SensorConfig, SensorModel
-from ..observers.interface import Observer
 from ..observers.momentum_observer import ContactObserver
 from ..observers.momentum_params import DIAGNOSES, MomentumConfig
 from ..observers.pi_observer import FaultObserver
@@ -51,7 +50,7 @@ DIAGNOSIS_SERIES: tuple[Series, ...] = (
         "diagnosis",
         "",
         "",
-        "this sample's diagnosis: 0 none, 1 sensor fault, 2 contact, 3 ambiguous",
+        "the diagnosis held at this sample: 0 none, 1 sensor fault, 2 contact, 3 ambiguous",
     ),
 )
 
@@ -71,18 +70,6 @@ def _runs(flags: np.ndarray) -> int:
     return int(np.sum(flags[1:] & ~flags[:-1]) + (1 if len(flags) and flags[0] else 0))
 
 
-def _take(
-    observers: Sequence[Observer[Any]],
-    t: float,
-    q: np.ndarray,
-    v: np.ndarray,
-    tau: np.ndarray | None,
-    f: np.ndarray,
-) -> list[Any]:
-    """Every observer takes the same sample, through the one interface they share."""
-    return [o.update(t, q, v, tau, f) for o in observers]
-
-
 def diagnose(
     log: LogData,
     robot: Robot,
@@ -97,33 +84,38 @@ def diagnose(
 
     progress: called with the number of samples done, every 1000 samples. A Ctrl-C stops
     the run and returns what was done, with ``completed`` False. momentum: a momentum
-    observer's config, run beside it to tell a sensor fault from a contact (docs/contact.md).
+    observer's config, run before it on each sample to tell a sensor fault from a contact
+    (docs/contact.md): the estimate learns only from a sample it explains as a sensor
+    fault (``ContactEstimate.may_adapt``).
     """
     obs = observer if isinstance(observer, FaultObserver) else FaultObserver(robot, observer)
     period = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 1.0e-3
     policy = obs.cfg.stream  # both observers judge a sample alike
     contact = None if momentum is None else ContactObserver(robot, momentum, period, policy)
+    if contact is not None:  # its record of the declarations is the one reported
+        obs.check_declarations = False
     model = SensorModel(robot, sensor or SensorConfig())
     if tuple(log.columns) != tuple(model.columns):
         raise ValueError(f"log columns {log.columns} are not the sensor's {model.columns}")
     N, m = len(log.t), robot.m
     rec = {s.name: np.zeros((N, m) if s.size == "m" else N) for s in DIAGNOSIS_SERIES}
     done, completed = 0, True
-    observers: list[Observer[Any]] = [obs] if contact is None else [obs, contact]
     try:
         for k in range(N):
             q = log.q[k]
             f = model.to_task(q, log.wrench[k])
-            e, *others = _take(observers, log.t[k], q, log.v[k], log.tau[k - 1] if k else None, f)
-            rec["t"][k], rec["f"][k] = log.t[k], f
+            t, v, tau = log.t[k], log.v[k], log.tau[k - 1] if k else None
+            # the momentum observer first: the estimate learns only from a sensor fault
+            c = None if contact is None else contact.update(t, q, v, tau, f)
+            e = obs.update(t, q, v, tau, f, may_adapt=c is None or c.may_adapt)
+            rec["t"][k], rec["f"][k] = t, f
             rec["residual"][k], rec["threshold"][k] = e.residual, e.threshold
             rec["dead_zone"][k], rec["w"][k] = e.dead_zone, e.w
             rec["alarm"][k], rec["valid"][k] = e.alarm, e.valid
             rec["gap"][k], rec["sensor_ok"][k] = e.gap, e.sensor_ok
-            if others:
-                c = others[0]
+            if c is not None:
                 rec["momentum_ratio"][k] = c.ratio
-                rec["diagnosis"][k] = DIAGNOSES.index(c.now)
+                rec["diagnosis"][k] = DIAGNOSES.index(c.held)
             done = k + 1
             if progress is not None and done % 1000 == 0:
                 progress(done)
@@ -135,17 +127,27 @@ def diagnose(
     }
     summary = _summary(obs, series, log, axis_names, completed)
     if contact is not None:
-        c = contact.estimate()
+        o = contact.outcome()
         summary |= {
-            "diagnosis": c.diagnosis,
-            "diagnosis_time": c.diagnosis_time,
-            "contact_link": c.contact_link,
+            "diagnosis": o.diagnosis,
+            "diagnosis_time": o.time,
+            "diagnosis_final": o.final,
+            "diagnosis_changes": [[t, d] for t, d in o.changes],
+            "contact_link": o.contact_link,
+            "contact_links": o.contact_links,
+            "declarations": contact.declarations(),
         }
     else:  # the paper's: every alarm is a sensor fault
+        det = obs.detection_time
+        d = "sensor_fault" if obs.alarm else "none"
         summary |= {
-            "diagnosis": "sensor_fault" if obs.alarm else "none",
-            "diagnosis_time": obs.detection_time,
+            "diagnosis": d,
+            "diagnosis_time": det,
+            "diagnosis_final": d,
+            "diagnosis_changes": [] if det is None else [[det, d]],
             "contact_link": None,
+            "contact_links": [],
+            "declarations": obs.declarations(),
         }
     return Diagnosis(series, summary, completed)
 

@@ -3,31 +3,38 @@ log or a real loop: ``ContactObserver.update(t, q, v, tau, f)`` once per sample,
 caller's timestamps (each actual period is used), the same call as ``FaultObserver``.
 
 Its maths is the one compiled step ``fdi.observers.momentum_kernel.momentum_step`` that the
-simulator runs; the model terms come from Pinocchio (``Robot.terms`` with the joint
-Jacobians) or from the caller. A sample with a NaN or inf is skipped and flagged
-(``valid=False``), the state untouched; a time that does not increase is refused.
+simulator runs, called through its entry point (``fdi.core.jit.entry_point``) with the
+compiled model terms the simulator uses; from Pinocchio (``Robot.terms`` with the joint
+Jacobians) for an arm the compiled kernels do not handle, or from the caller. A sample
+with a NaN or inf is skipped and flagged (``valid=False``), the state untouched; a time
+that does not increase is refused.
 """
 
 from __future__ import annotations
 
+import logging
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..core.errors import FdiError
+from ..core.jit import entry_point
+from ..model import rigid_body
 from ..model.robot import Robot, Terms
+from .declarations import declaration_report, new_warnings
+from .discrimination import SENSOR_FAULT
 from .momentum_kernel import momentum_step
 from .momentum_params import (
     ALARM,
     ALARM_TIME,
+    CONFIRMED,
     DIAGNOSES,
+    HELD,
     INSTANT,
-    LATCH_TIME,
-    LATCHED,
     RATIO,
-    STREAK_CODE,
-    STREAK_LEN,
     MomentumConfig,
+    MomentumOutcome,
     momentum_params,
     new_momentum_state,
     outcome,
@@ -37,18 +44,25 @@ from .samples import SampleIntake, plausible, sample_limits
 
 __all__ = ["ContactEstimate", "ContactObserver"]
 
+log = logging.getLogger("fdi")
+
 
 class ContactEstimate(NamedTuple):
     """The momentum observer at one sample.
 
     t [s]; residual (n,) [N m]: external torque the sensor does not explain; bound (n,)
-    [N m]; ratio: max_i |residual_i| / ((1 + margin) bound_i); alarm: the ratio crossed 1
-    (latched) and alarm_time [s]; now: this sample's diagnosis; diagnosis, diagnosis_time,
-    contact_link: the declared one so far (``fdi.observers.momentum_params.outcome``);
+    [N m]; ratio: max_i |residual_i| / ((1 + margin) bound_i + a jump's sampling error);
+    alarm: the ratio crossed 1 (latched) and alarm_time [s]; now: this sample's
+    diagnosis; held: the diagnosis held now (a change holds once it lasted ``hold``);
+    diagnosis, diagnosis_time: the first held and when it began; contact_link: the best
+    link of the last contact (``fdi.observers.momentum_params.outcome``); may_adapt: a
+    sensor fault explains this sample (an accepted jump of the reading explains the whole
+    residual), so a ``FaultObserver`` may learn from it; accommodate: a sensor fault was
+    confirmed (held), so its estimate may be subtracted;
     valid: False for a skipped sample; gap: the period before it was longer than
-    ``stream.max_gap``, and the observer restarted its filter on it (keeping its alarm and
-    diagnosis); sensor_ok: False once ``stream.invalid_limit`` samples in a row were
-    invalid, until ``acknowledge``."""
+    ``stream.max_gap``, and the observer restarted its filters on it (keeping the
+    evidence and the diagnosis); sensor_ok: False once ``stream.invalid_limit`` samples
+    in a row were invalid, until ``acknowledge``."""
 
     t: float
     residual: np.ndarray
@@ -57,9 +71,12 @@ class ContactEstimate(NamedTuple):
     alarm: bool
     alarm_time: float | None
     now: str
+    held: str
     diagnosis: str
     diagnosis_time: float | None
     contact_link: str | None
+    may_adapt: bool
+    accommodate: bool
     valid: bool = True
     gap: bool = False
     sensor_ok: bool = True
@@ -70,7 +87,9 @@ class ContactObserver:
     sample at a time with the caller's clock. Its samples are checked as the
     ``FaultObserver``'s are (``fdi.observers.samples``, the same ``policy``): a wrong shape,
     a value that is not a real number, a time that is not finite or does not increase is
-    an FdiError; a NaN, an inf or an implausible value is skipped and flagged."""
+    an FdiError; a NaN, an inf or an implausible value is skipped and flagged. The first
+    time the data break a declaration (force rate, F/T noise, velocity noise) it warns in
+    one line on the ``fdi`` logger; ``declarations()`` reports all three."""
 
     def __init__(
         self,
@@ -86,6 +105,28 @@ class ContactObserver:
         self._limits = sample_limits(robot, self.policy)
         self._in = SampleIntake(robot.nq, self.n, self.m)
         self.reset()
+        # the compiled terms and step, bound to this instance's buffers (one per thread)
+        self._rb = robot.compiled
+        self._kin: Any = None
+        if self._rb is not None:
+            self._work = rigid_body.new_work(self._rb)
+            self._terms = rigid_body.new_terms(self.n, self.m, robot.model.njoints - 1)
+            i = self._in
+            self._kin = entry_point(
+                rigid_body.terms, self._rb, self._work, i.q, i.v, self._terms, True
+            )
+            self._step = entry_point(
+                momentum_step,
+                self.params,
+                self.state,
+                self._terms,
+                0.0,
+                0.0,
+                i.v,
+                i.tau,
+                i.f,
+                False,
+            )
 
     def reset(self) -> None:
         """Forget everything: the next sample starts the observer afresh."""
@@ -94,13 +135,16 @@ class ContactObserver:
         self._in.forget()
         self._valid, self._gap = True, False
         self._invalid_run, self._sensor_ok = 0, True
+        self._warned: set[str] = set()
 
     def acknowledge(self) -> None:
-        """Clear the alarm, the declared diagnosis and the sensor-health flag (after the
-        cause was dealt with); the residual and its bound are kept."""
-        sc = self.state.scal
-        sc[ALARM] = sc[LATCHED] = sc[STREAK_CODE] = sc[STREAK_LEN] = 0.0
-        sc[ALARM_TIME] = sc[LATCH_TIME] = math.nan
+        """The cause was dealt with (the sensor re-zeroed or replaced, the contact ended):
+        forget the evidence and the diagnosis, clear the alarm and the sensor-health flag.
+        The filters restart on the next sample; the declarations' record is kept."""
+        declarations = self.state.declarations
+        self.state = new_momentum_state(self.n, self.m, len(self.params.links))._replace(
+            declarations=declarations
+        )
         self._invalid_run, self._sensor_ok = 0, True
 
     def update(
@@ -129,20 +173,41 @@ class ContactObserver:
             if self._invalid_run >= self.policy.invalid_limit:
                 self._sensor_ok = False
             return self.estimate(t)
-        T = terms if terms is not None else self.robot.terms(q, v, joints=True)
-        momentum_step(self.params, self.state, T, t, h, v, tau_a, f, first)
+        if terms is None and self._kin is not None:
+            if not self._kin(self._rb, self._work, q, v, self._terms, True):
+                raise FdiError("update: the mass matrix is not positive definite at this state")
+            self._step(
+                self.params, self.state, self._terms, float(t), float(h), v, tau_a, f, bool(first)
+            )
+        else:
+            T = terms if terms is not None else self.robot.terms(q, v, joints=True)
+            momentum_step(self.params, self.state, T, t, h, v, tau_a, f, first)
         self._t = t
         self._invalid_run = 0
+        self._warn()
         return self.estimate(t)
+
+    def _warn(self) -> None:
+        for line in new_warnings(self.params.declarations, self.state.declarations, self._warned):
+            log.warning("fdi: %s", line)
+
+    def declarations(self) -> dict[str, Any]:
+        """Each declaration against the data so far (``declaration_report``)."""
+        return declaration_report(self.params.declarations, self.state.declarations)
+
+    def outcome(self) -> MomentumOutcome:
+        """The diagnosis so far: first, final, every change, the contact's links."""
+        return outcome(self.params, self.state, self.robot)
 
     def estimate(self, t: float | None = None) -> ContactEstimate:
         """The outputs of the last sample taken, stamped t [s] (default: its own time; NaN
         before any sample)."""
         S = self.state
         sc = S.scal
-        diagnosis, when, link = outcome(S, self.robot)
+        o = self.outcome()
         alarm = sc[ALARM] != 0.0
         stamp = t if t is not None else (self._t if self._t is not None else math.nan)
+        held = int(sc[HELD])
         return ContactEstimate(
             float(stamp),
             S.r.copy(),
@@ -151,9 +216,12 @@ class ContactObserver:
             bool(alarm),
             float(sc[ALARM_TIME]) if alarm else None,
             DIAGNOSES[int(sc[INSTANT])],
-            diagnosis,
-            when,
-            link,
+            DIAGNOSES[held],
+            o.diagnosis,
+            o.time,
+            o.contact_link,
+            self._valid and int(sc[INSTANT]) == SENSOR_FAULT,
+            sc[CONFIRMED] != 0.0,
             self._valid,
             self._gap,
             self._sensor_ok,

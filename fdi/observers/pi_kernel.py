@@ -139,6 +139,7 @@ def observer_step(
     tau: np.ndarray,
     f: np.ndarray,
     have_input: bool,
+    may_adapt: bool = True,
 ) -> None:
     """One update at time t [s], the end of a period of dt [s].
 
@@ -146,7 +147,9 @@ def observer_step(
     tangent vector from the last sample's configuration to this one's; v (n,): measured
     velocity now; tau (n,): the torque applied over the period; f (m,): the force reading
     now. have_input: False on the first sample and after a re-synchronisation (nothing is
-    integrated, only the state is taken). Results in S.out, S.w, S.scal, S.isolated.
+    integrated, only the state is taken). may_adapt: False while the contact diagnosis
+    does not hold a sensor fault (``fdi.observers.momentum_kernel``): w is held, so that
+    nothing is learned from a contact. Results in S.out, S.w, S.scal, S.isolated.
     """
     n = v.shape[0]
     m = f.shape[0]
@@ -206,7 +209,7 @@ def observer_step(
                 S.scal[ALARM] = 1.0
                 S.scal[DET_TIME] = t
         # dead zone (18) and the optional gate on detection (Section 4.3)
-        if r > thr_dz and (not P.gated or S.scal[ALARM] != 0.0):
+        if may_adapt and r > thr_dz and (not P.gated or S.scal[ALARM] != 0.0):
             _adapt(P, S)
             adapting = True
         if S.scal[ALARM] != 0.0:
@@ -256,6 +259,7 @@ def stream_step(
     dq: np.ndarray,
     have_input: bool,
     resync: bool,
+    may_adapt: bool,
 ) -> int:
     """The sample at time t [s], dt [s] after the previous one; q_prev (nq,) is the previous
     sample's configuration, replaced by q on success; resync: the period was a gap, so the
@@ -272,7 +276,7 @@ def stream_step(
         resync_observer_state(S)
     if have_input:
         difference(rb, q_prev, q, dq)
-    observer_step(P, S, T, t, dt, dq, v, tau, f, have_input)
+    observer_step(P, S, T, t, dt, dq, v, tau, f, have_input, may_adapt)
     for i in range(q.shape[0]):
         q_prev[i] = q[i]
     return OK

@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import logging
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -27,6 +28,15 @@ from ..core.jit import entry_point
 from ..model import rigid_body
 from ..model.robot import Robot, Terms
 from ..model.spec import load_sections
+from .declarations import (
+    DEFAULT_MARGIN,
+    count_jump,
+    declaration_params,
+    declaration_report,
+    declaration_step,
+    new_declaration_state,
+    new_warnings,
+)
 from .pi_config import observer_alone
 from .pi_kernel import NOT_FINITE, NOT_PD, observer_step, stream_step
 from .pi_params import (
@@ -48,6 +58,8 @@ from .samples import SampleIntake, plausible, sample_limits
 from .saved_state import check_state, read_state
 
 __all__ = ["Estimate", "FaultObserver"]
+
+log = logging.getLogger("fdi")
 
 
 class Estimate(NamedTuple):
@@ -114,8 +126,20 @@ class FaultObserver:
         self._q_prev = np.zeros(self.nq)
         self._dq = np.zeros(n)
         self._rb = robot.compiled
+        u = cfg.uncertainty
+        self.declaration_params = declaration_params(
+            u.force_rate, u.force_bound, u.velocity_noise, float(u.mass_error), DEFAULT_MARGIN
+        )
+        # a ContactObserver beside it checks the declarations too, and tells a fault's onset
+        # from a force faster than declared: then this one need not (fdi.diagnose)
+        self.check_declarations = True
+        self._new_declarations()
         self._new_buffers()
         self._clear_stream()
+
+    def _new_declarations(self) -> None:
+        self.declaration_state = new_declaration_state(self.n, self.m)
+        self._warned: set[str] = set()
 
     def _new_intake(self, intake: SampleIntake) -> None:
         # the sample is copied into these, so the compiled step always sees one array type
@@ -129,9 +153,25 @@ class FaultObserver:
             self._work = rigid_body.new_work(self._rb)
             self._terms = rigid_body.new_terms(self.n, self.m)
             self._step = entry_point(stream_step, *self._step_args(0.0, 0.0, False))
+        self._declare = entry_point(declaration_step, *self._declare_args(0.0, 0.0, False))
+
+    def _declare_args(self, t: float, dt: float, first: bool) -> tuple[object, ...]:
+        s = self.state
+        event = bool(s.out[RESIDUAL] > s.out[THRESHOLD])
+        return (
+            self.declaration_params,
+            self.declaration_state,
+            t,
+            dt,
+            self._f,
+            self._v,
+            s.acc,
+            event,
+            first,
+        )
 
     def _step_args(
-        self, t: float, dt: float, have_input: bool, resync: bool = False
+        self, t: float, dt: float, have_input: bool, resync: bool = False, may_adapt: bool = True
     ) -> tuple[object, ...]:
         return (
             self.params,
@@ -150,6 +190,7 @@ class FaultObserver:
             self._dq,
             have_input,
             resync,
+            may_adapt,
         )
 
     def _clear_stream(self) -> None:
@@ -175,6 +216,7 @@ class FaultObserver:
     def reset(self) -> None:
         """Forget everything: the next update restarts with xhat = x and w = 0."""
         reset_observer_state(self.state)
+        self._new_declarations()
         self._clear_stream()
 
     def acknowledge(self) -> None:
@@ -190,6 +232,9 @@ class FaultObserver:
         """An independent observer in the same state (it shares only robot and config)."""
         new = copy.copy(self)
         new.state = type(self.state)(*(a.copy() for a in self.state))
+        d = self.declaration_state
+        new.declaration_state = type(d)(*(a.copy() for a in d))
+        new._warned = set(self._warned)
         new._new_intake(copy.deepcopy(self._in))
         for name in ("_q_prev", "_dq"):
             setattr(new, name, getattr(self, name).copy())
@@ -274,6 +319,7 @@ class FaultObserver:
         tau: np.ndarray | None,
         f: np.ndarray,
         terms: Terms | None = None,
+        may_adapt: bool = True,
     ) -> bool:
         """Take a sample as ``update`` does; returns whether it was valid (finite and
         plausible, ``fdi.observers.samples``)."""
@@ -282,9 +328,9 @@ class FaultObserver:
         self._gap = self._has_prev and dt > self._max_gap
         have_input = self._has_prev and tau is not None and not self._gap
         if self._step is not None and terms is None:
-            status = self._step(*self._step_args(t, dt, have_input, self._gap))
+            status = self._step(*self._step_args(t, dt, have_input, self._gap, may_adapt))
         else:
-            status = self._python_step(t, dt, have_input, self._gap, terms)
+            status = self._python_step(t, dt, have_input, self._gap, terms, may_adapt)
         if status == NOT_PD:
             raise FdiError("update: the mass matrix is not positive definite at this state")
         self._valid = status != NOT_FINITE
@@ -295,12 +341,30 @@ class FaultObserver:
                 self._sensor_ok = False
             return False
         self._invalid_run = 0
+        if self.check_declarations:
+            self._declare(*self._declare_args(t, dt, not have_input))
+            # alone, no observer judges a jump of the reading: each counts at once
+            count_jump(self.declaration_state)
+            for line in new_warnings(self.declaration_params, self.declaration_state, self._warned):
+                log.warning("fdi: %s", line)
         self._t_prev = t
         self._has_prev = True
         return True
 
+    def declarations(self) -> dict[str, Any]:
+        """Each declaration of the observer's uncertainty against the data so far
+        (``fdi.observers.declarations.declaration_report``); a restored state starts this
+        record afresh."""
+        return declaration_report(self.declaration_params, self.declaration_state)
+
     def _python_step(
-        self, t: float, dt: float, have_input: bool, resync: bool, terms: Terms | None
+        self,
+        t: float,
+        dt: float,
+        have_input: bool,
+        resync: bool,
+        terms: Terms | None,
+        may_adapt: bool,
     ) -> int:
         """``stream_step`` for an arm the compiled kernels do not support, or when the
         caller brings the model terms."""
@@ -323,6 +387,7 @@ class FaultObserver:
             self._tau,
             self._f,
             have_input,
+            may_adapt,
         )
         self._q_prev[:] = self._q
         return 0
@@ -335,6 +400,7 @@ class FaultObserver:
         tau: np.ndarray | None,
         f: np.ndarray,
         terms: Terms | None = None,
+        may_adapt: bool = True,
     ) -> Estimate:
         """Take the sample at time t [s]: the state measured now, the torque that acted over
         the period that just ended (None on the first sample) and the force reading now.
@@ -342,9 +408,11 @@ class FaultObserver:
         terms: ``robot.terms(q, v)`` if the caller already has it (a controller does).
         A sample with a NaN or inf is skipped and returned with ``valid=False``; t must
         increase from sample to sample (an FdiError otherwise), and a wrong shape or a
-        non-numeric value is an FdiError naming the argument.
+        non-numeric value is an FdiError naming the argument. may_adapt: False holds the
+        estimate w on this sample (pass a ``ContactObserver``'s ``may_adapt``, so that a
+        contact is never learned as a bias).
         """
-        self.step(t, q, v, tau, f, terms)
+        self.step(t, q, v, tau, f, terms, may_adapt)
         return self.estimate()
 
     def estimate(self) -> Estimate:

@@ -21,6 +21,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..model.robot import Robot
+from ..observers.declarations import exceeded_message
 from ..observers.projection import Box
 from ..world.faults import Bias
 from .experiment import Config
@@ -132,6 +133,10 @@ def run_warnings(cfg: Config, robot: Robot, results: Mapping[str, RunResult]) ->
                 "this posture under the declared uncertainty (fdi.minimum_detectable_bias "
                 "measures that size along any direction)"
             )
+    for name, r in results.items():
+        for key, entry in (r.summary.declarations or {}).items():
+            if entry["exceeded_samples"]:
+                out.append(f"{name}: {exceeded_message(key, entry)}")
     bias = cfg.fault.value if isinstance(cfg.fault, Bias) else None
     if bias is not None and fault is not None:
         b = np.asarray(bias, dtype=float)

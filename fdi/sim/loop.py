@@ -32,7 +32,14 @@ from ..core.jit import kernel
 from ..model.rigid_body import Terms
 from ..observers.discrimination import SENSOR_FAULT
 from ..observers.momentum_kernel import momentum_step
-from ..observers.momentum_params import INSTANT, LATCHED, RATIO, MomentumParams, MomentumState
+from ..observers.momentum_params import (
+    CONFIRMED,
+    HELD,
+    INSTANT,
+    RATIO,
+    MomentumParams,
+    MomentumState,
+)
 from ..observers.pi_kernel import observer_step
 from ..observers.pi_params import (
     ADAPTING,
@@ -159,17 +166,31 @@ def control_step(
     # 2. diagnose; the period is the difference of the sample times, as a logged run's would
     # be, so that replaying the recorded samples reproduces the observer bit for bit
     period = t - sample_time(P, k - 1)
+    # the momentum observer first: the PI estimate learns only from a sample that a sensor
+    # fault explains (an accepted jump of the reading explains the whole residual), and only
+    # a sensor fault it confirmed (held) is accommodated: nothing learned from a contact
+    may_adapt, allowed = True, True
+    mo = S.momentum
+    if P.momentum.enabled:
+        momentum_step(P.momentum, mo, T, t, period, v_meas, S.tau_prev, S.f_meas, k == 0)
+        may_adapt = mo.scal[INSTANT] == SENSOR_FAULT
+        allowed = mo.scal[CONFIRMED] != 0.0
     for o in range(len(P.observers)):
         observer_step(
-            P.observers[o], S.observers[o], T, t, period, dq, v_meas, S.tau_prev, S.f_meas, k > 0
+            P.observers[o],
+            S.observers[o],
+            T,
+            t,
+            period,
+            dq,
+            v_meas,
+            S.tau_prev,
+            S.f_meas,
+            k > 0,
+            may_adapt,
         )
     active = S.observers[0]
     alarm = active.scal[ALARM] != 0.0
-    allowed = True
-    mo = S.momentum
-    if P.momentum.enabled:  # sensor fault or contact: only a sensor fault is accommodated
-        momentum_step(P.momentum, mo, T, t, period, v_meas, S.tau_prev, S.f_meas, k == 0)
-        allowed = mo.scal[LATCHED] == SENSOR_FAULT
     # 3. act
     reference(P.traj_code, P.traj_p, t, S.pd, S.dpd, S.ddpd, S.Rd)
     on = accommodate(
@@ -229,7 +250,7 @@ def control_step(
         row[c[S_.SINGULAR]] = 1.0 if singular else 0.0
         row[c[S_.ACCOMMODATING]] = 1.0 if on else 0.0
         row[c[S_.MOMENTUM_RATIO]] = mo.scal[RATIO]
-        row[c[S_.DIAGNOSIS]] = mo.scal[INSTANT]
+        row[c[S_.DIAGNOSIS]] = mo.scal[HELD]
         for i in range(q.shape[0]):
             row[c[S_.Q] + i] = q[i]
         for i in range(n):

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core.clock import time_of
 from ..core.jit import kernel
+from ..observers.momentum_params import MomentumOutcome
 
 __all__ = ["MetricsParams", "Summary", "metrics_params", "metrics_step", "new_accumulator"]
 
@@ -173,10 +174,17 @@ class Summary:
     realtime_factor: float | None
     completed: bool
     engine: str
-    # none, sensor_fault, contact or ambiguous (fdi.observers.momentum_params)
+    # none, sensor_fault, contact or ambiguous (fdi.observers.momentum_params): the first
+    # the run held and when it began [s], the one held at the end, every change
     diagnosis: str = "none"
-    diagnosis_time: float | None = None  # [s]
-    contact_link: str | None = None  # the most likely link of a contact
+    diagnosis_time: float | None = None
+    diagnosis_final: str = "none"
+    diagnosis_changes: list[tuple[float, str]] = dataclasses.field(default_factory=list)
+    contact_link: str | None = None  # the best link of the last contact
+    contact_links: list[str] = dataclasses.field(default_factory=list)  # consistent with it
+    # each declaration against the data (fdi.observers.declarations); None without the
+    # momentum observer
+    declarations: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -199,10 +207,16 @@ class Summary:
         wall: float,
         completed: bool,
         engine: str,
-        diagnosis: tuple[str, float | None, str | None] = ("none", None, None),
+        diagnosis: MomentumOutcome | None = None,
+        declarations: dict[str, Any] | None = None,
     ) -> Summary:
         """The summary of a run from its accumulator and its observer's final state."""
         k = int(acc[SAMPLES])
+        d = (
+            diagnosis
+            if diagnosis is not None
+            else MomentumOutcome("none", None, "none", [], None, [])
+        )
         det = None if math.isnan(detection_time) else float(detection_time)
         detected = det is not None and faulty and det >= onset
         w = acc[HEAD + n : HEAD + n + m]
@@ -240,7 +254,11 @@ class Summary:
             realtime_factor=t_end / wall if k > 1 and wall > 0 else None,
             completed=bool(completed),
             engine=engine,
-            diagnosis=diagnosis[0],
-            diagnosis_time=diagnosis[1],
-            contact_link=diagnosis[2],
+            diagnosis=d.diagnosis,
+            diagnosis_time=d.time,
+            diagnosis_final=d.final,
+            diagnosis_changes=[(float(t), str(c)) for t, c in d.changes],
+            contact_link=d.contact_link,
+            contact_links=list(d.contact_links),
+            declarations=declarations,
         )

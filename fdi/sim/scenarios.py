@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +21,8 @@ from ..core import series
 from ..core.bounds import onset_warning
 from ..core.errors import SimulationError
 from ..model.robot import Robot
-from ..observers.momentum_params import outcome
+from ..observers.declarations import declaration_report
+from ..observers.momentum_params import MomentumOutcome, outcome
 from ..observers.pi_params import DET_TIME, ObserverConfig
 from ..world.pinocchio_plant import Plant
 from .checks import failure, warn_substeps
@@ -92,6 +94,7 @@ def result(setup: RunSetup, completed: bool) -> RunResult:
         completed=completed and k == R.params.steps,
         engine=setup.engine,
         diagnosis=diagnosis_outcome(R, robot),
+        declarations=declarations_outcome(R),
     )
     rec = series.split(R.rec[:k], setup.layout) if R.rec.shape[0] else {}
     names = robot.axis_names
@@ -103,13 +106,22 @@ def result(setup: RunSetup, completed: bool) -> RunResult:
     return RunResult(setup.scenario, rec, summary, summary.completed, passive, failure(setup))
 
 
-def diagnosis_outcome(R: Run, robot: Robot) -> tuple[str, float | None, str | None]:
-    """The run's diagnosis, its time [s] and the contact's link. Without a momentum
-    observer, the paper's: every alarm of the PI observer is a sensor fault."""
+def diagnosis_outcome(R: Run, robot: Robot) -> MomentumOutcome:
+    """The run's diagnosis (``fdi.observers.momentum_params.MomentumOutcome``). Without a
+    momentum observer, the paper's: every alarm of the PI observer is a sensor fault."""
     if R.params.momentum.enabled:
-        return outcome(R.state.momentum, robot)
+        return outcome(R.params.momentum, R.state.momentum, robot)
     det = float(R.state.observers[0].scal[DET_TIME])
-    return ("none", None, None) if np.isnan(det) else ("sensor_fault", det, None)
+    if np.isnan(det):
+        return MomentumOutcome("none", None, "none", [], None, [])
+    return MomentumOutcome("sensor_fault", det, "sensor_fault", [(det, "sensor_fault")], None, [])
+
+
+def declarations_outcome(R: Run) -> dict[str, Any] | None:
+    """What the run observed of the declared force rate, F/T noise and velocity noise
+    (``fdi.observers.declarations``; None without a momentum observer)."""
+    P = R.params.momentum
+    return declaration_report(P.declarations, R.state.momentum.declarations) if P.enabled else None
 
 
 def simulate(

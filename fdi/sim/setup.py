@@ -105,13 +105,9 @@ def build_run(
     force_std = np.zeros(m) if ideal else np.array(cfg.plant.force_noise_std, dtype=float)
     vel_std = np.zeros(n) if ideal else np.array(cfg.plant.velocity_noise_std, dtype=float)
     lay = series.layout(nq, n, m)
+    # --ideal tells the PI observer there is no uncertainty; the momentum observer keeps its
+    # declarations, since a bound of zero would be crossed by its own trapezoid's error
     mo_cfg = cfg.momentum
-    if ideal and mo_cfg is not None:  # told there is no uncertainty, like the PI observer
-        unc = mo_cfg.uncertainty
-        ideal_unc = dataclasses.replace(
-            unc, torque_bound=np.zeros(n), mass_error=0.0, velocity_noise=np.zeros(n)
-        )
-        mo_cfg = dataclasses.replace(mo_cfg, uncertainty=ideal_unc)
     momentum = momentum_params(mo_cfg, robot, float(dt))
     params = LoopParams(
         dt=float(dt),

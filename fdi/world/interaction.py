@@ -106,20 +106,27 @@ class Constant(Interaction):
 @INTERACTIONS.register
 @record
 class Step(Interaction):
-    """0 before onset [s], amplitude [N] from it."""
+    """0 before onset [s], amplitude [N] from it, for duration [s] (default: ever after;
+    a short one is an impact)."""
 
     kind = "step"
     code = 3
-    keys = ("amplitude", "onset")
+    keys = ("amplitude", "onset", "duration")
     amplitude: np.ndarray  # (m,)
     onset: float
+    duration: float = math.inf
 
     @classmethod
     def parse(cls, sec: Section, dims: Dims) -> Step:
-        return cls(sec.vector("amplitude", dims.m), sec.number("onset", nonneg=True))
+        duration = sec.optional_number("duration", positive=True)
+        return cls(
+            sec.vector("amplitude", dims.m),
+            sec.number("onset", nonneg=True),
+            math.inf if duration is None else duration,
+        )
 
     def params(self, p0: np.ndarray | None = None) -> np.ndarray:
-        return np.concatenate([self.amplitude, [self.onset]])
+        return np.concatenate([self.amplitude, [self.onset, self.duration]])
 
 
 @INTERACTIONS.register
@@ -211,7 +218,7 @@ def interaction_force(
         for i in range(m):
             out[i] = p[i]
     elif code == 3:  # step
-        on = t >= p[m]
+        on = t >= p[m] and t - p[m] < p[m + 1]
         for i in range(m):
             out[i] = p[i] if on else 0.0
     elif code == 4:  # ramp
