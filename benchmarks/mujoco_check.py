@@ -1,0 +1,202 @@
+"""The diagnosis on a plant fdi did not write: MuJoCo, in a 1 kHz loop (docs/contact.md).
+
+The arm of a shipped config (by default Panda) is handed to MuJoCo from Pinocchio's model
+of its URDF: each joint's placement, axis and link inertia, exact (no mass error), with
+the config's Coulomb friction as MuJoCo's joint ``frictionloss`` (its own constraint
+model, which fdi's observers do not know) and the URDF's damping. MuJoCo integrates it
+(RK4, two steps per period) with its own dynamics and Jacobians. fdi's impedance
+controller, its momentum observer and its PI observer run in the loop as an integrator
+would run them (docs/integrators.md): the momentum observer first, the PI estimate
+learning only what it explains, subtracted once a sensor fault is confirmed.
+
+Runs (the event at 1 s, 0.8 s after it, the person's force the config's): none; the
+config's bias; a push on every link the sensor does not see (30 N downward, 3 cm off the
+link's origin, for 0.4 s), the sensor's own link included; 15, 30 and 60 N downward on
+the link before the sensor's; a 100 N impact at the tool for 20 ms. Printed per run: the
+first diagnosis held, its time, the final one, the link named, the PI observer's alarm
+and what it learned. Needs ``pip install mujoco`` (not a dependency of fdi).
+
+    python mujoco_check.py [--arm panda]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+import fdi
+from fdi.observers.momentum_params import contact_candidates, link_name
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+DT, SUB = 1.0e-3, 2  # the control period [s], MuJoCo steps in it
+ONSET, AFTER, PUSH = 1.0, 0.8, 0.4  # [s]
+
+
+def _axis(joint: pin.JointModel) -> np.ndarray:
+    name = joint.shortname()
+    if name.endswith(("RX", "RY", "RZ")):
+        return np.eye(3)["XYZ".index(name[-1])]
+    if "RevoluteUnaligned" in name:
+        return np.asarray(joint.extract().axis, dtype=float)
+    raise SystemExit(f"mujoco_check: joint type {name} is not handled (revolute only)")
+
+
+def mjcf(robot: fdi.Robot, coulomb: np.ndarray) -> str:
+    """MuJoCo's model of the arm: one body per joint, nested as Pinocchio's tree."""
+    model = robot.model
+    children: dict[int, list[int]] = {}
+    for j in range(1, model.njoints):
+        children.setdefault(model.parents[j], []).append(j)
+
+    def body(j: int) -> str:
+        X, inertia = model.jointPlacements[j], model.inertias[j]
+        quat = pin.Quaternion(X.rotation)
+        full = inertia.inertia  # about the centre of mass, in the joint's frame
+        fi = " ".join(
+            f"{full[a, b]:.9g}" for a, b in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+        )
+        iv = model.joints[j].idx_v
+        inner = "".join(body(c) for c in children.get(j, []))
+        axis = " ".join(f"{a:g}" for a in _axis(model.joints[j]))
+        return (
+            f'<body name="j{j}" pos="{" ".join(f"{x:.9g}" for x in X.translation)}" '
+            f'quat="{quat.w:.12g} {quat.x:.12g} {quat.y:.12g} {quat.z:.12g}">'
+            f'<joint name="q{j}" type="hinge" axis="{axis}" '
+            f'damping="{robot.damping[iv]:.9g}" frictionloss="{coulomb[iv]:.9g}"/>'
+            f'<inertial pos="{" ".join(f"{x:.9g}" for x in inertia.lever)}" '
+            f'mass="{max(inertia.mass, 1e-6):.9g}" fullinertia="{fi}"/>{inner}</body>'
+        )
+
+    g = " ".join(f"{x:g}" for x in model.gravity.linear)
+    return (
+        f'<mujoco><option timestep="{DT / SUB}" gravity="{g}" integrator="RK4"/>'
+        f"<worldbody>{''.join(body(c) for c in children.get(0, []))}</worldbody></mujoco>"
+    )
+
+
+def agreement(arm: str) -> str:
+    """MuJoCo's mass matrix and gravity torque against Pinocchio's at the initial posture:
+    the model handed over is the URDF's arm."""
+    cfg = fdi.load_config(CONFIGS / f"{arm}.yaml")
+    robot = cfg.robot.build()
+    mm = mujoco.MjModel.from_xml_string(mjcf(robot, np.zeros(robot.nv)))
+    md = mujoco.MjData(mm)
+    md.qpos[:] = np.array(cfg.simulation.q0, dtype=float)
+    mujoco.mj_forward(mm, md)
+    M = np.zeros((mm.nv, mm.nv))
+    mujoco.mj_fullM(mm, md, M)
+    T = robot.terms(md.qpos.copy(), np.zeros(robot.nv))
+    dM = np.abs(M - T.M).max() / np.abs(T.M).max()
+    dg = np.abs(md.qfrc_bias - T.g).max() / np.abs(T.g).max()
+    return f"M within {dM:.1e} and g within {dg:.1e} of Pinocchio's (relative, max)"
+
+
+def run(arm: str, name: str, over: dict) -> dict:
+    cfg = fdi.load_config(CONFIGS / f"{arm}.yaml", [f"fault.onset={ONSET}"])
+    robot = cfg.robot.build()
+    coulomb = np.asarray(cfg.plant.coulomb_positive, dtype=float)
+    mm = mujoco.MjModel.from_xml_string(mjcf(robot, coulomb))
+    md = mujoco.MjData(mm)
+    q0 = np.array(cfg.simulation.q0, dtype=float)
+    md.qpos[:] = q0
+    mujoco.mj_forward(mm, md)
+    ee = robot.model.frames[robot.frame_id]
+    tool_body, tool_at = ee.parentJoint, ee.placement.translation  # joint j is body "j{j}"
+    observer = fdi.FaultObserver(robot, cfg.observer)
+    observer.check_declarations = False  # the contact observer checks them
+    contact = fdi.ContactObserver(robot, cfg.momentum, DT, cfg.observer.stream)
+    controller = fdi.ImpedanceController(robot, cfg.controller, DT, cfg.simulation.q0)
+    hold = fdi.Reference(robot.ee_position(q0), np.zeros(robot.m), np.zeros(robot.m))
+    amp = np.asarray(cfg.interaction.amplitude, dtype=float)
+    bias = np.asarray(cfg.fault.value, dtype=float) if over.get("bias") else np.zeros(robot.m)
+    jacp, jacr = np.zeros((3, mm.nv)), np.zeros((3, mm.nv))
+    tau_prev, alarm, accommodated = None, False, False
+
+    def at(body: int, offset: np.ndarray) -> np.ndarray:
+        b = mm.body(f"j{body}").id
+        return md.xpos[b] + md.xmat[b].reshape(3, 3) @ offset
+
+    def jac(body: int, point: np.ndarray) -> np.ndarray:
+        mujoco.mj_jac(mm, md, jacp, jacr, point, mm.body(f"j{body}").id)
+        return jacp.copy()
+
+    for k in range(round((ONSET + AFTER) / DT) + 1):
+        t = k * DT
+        mujoco.mj_kinematics(mm, md)  # mj_step leaves the frames of the state before it
+        mujoco.mj_comPos(mm, md)
+        q, v = md.qpos.copy(), md.qvel.copy()
+        # the person at the tool: the config's tanh, Eq. (1)'s sign, and an impact
+        f_ext = amp * math.tanh(cfg.interaction.rate * t)
+        if "impact" in over and ONSET <= t < ONSET + 0.02:
+            f_ext = f_ext + over["impact"]
+        reading = f_ext + (bias if t >= ONSET else 0.0)
+        c = contact.update(t, q, v, tau_prev, reading)
+        e = observer.update(t, q, v, tau_prev, reading, may_adapt=c.may_adapt)
+        alarm |= e.alarm
+        f = reading - e.w if c.accommodate else reading
+        accommodated |= c.accommodate
+        out = controller.step(q, v, robot.terms(q, v), hold, f, f)
+        tau_prev = out.tau
+        tau = out.tau - jac(tool_body, at(tool_body, tool_at)).T @ f_ext
+        if "push" in over and ONSET <= t < ONSET + PUSH:
+            j, offset, force = over["push"]
+            tau = tau + jac(j, at(j, offset)).T @ force
+        md.qfrc_applied[:] = tau
+        for _ in range(SUB):
+            mujoco.mj_step(mm, md)
+    o = contact.outcome()
+    return {
+        "run": name,
+        "diagnosis": o.diagnosis,
+        "time": o.time,
+        "final": o.final,
+        "changes": len(o.changes),
+        "link": o.contact_link,
+        "pi_alarm": alarm,
+        "accommodated": accommodated,
+        "w": float(np.linalg.norm(observer.w)),
+        "w_error": float(np.linalg.norm(observer.w - bias)),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--arm", default="panda")
+    args = ap.parse_args()
+    robot = fdi.load_config(CONFIGS / f"{args.arm}.yaml").robot.build()
+    joints = [int(j) for j in contact_candidates(robot)]
+    down = np.array([0.0, 0.0, -1.0])
+    off = np.array([0.03, 0.0, 0.0])
+    plan = [("none", {}), ("bias", {"bias": True})]
+    plan += [(f"push 30 N {link_name(robot, j)}", {"push": (j, off, 30.0 * down)}) for j in joints]
+    before = joints[-2]
+    plan += [
+        (f"push {s:g} N {link_name(robot, before)}", {"push": (before, off, s * down)})
+        for s in (15.0, 60.0)
+    ]
+    plan.append(("impact 100 N at the tool", {"impact": 100.0 * np.eye(robot.m)[0]}))
+    start = time.perf_counter()
+    print(f"## {args.arm} on MuJoCo {mujoco.__version__}\n")
+    print(f"the same arm: {agreement(args.arm)}\n")
+    cols = ("run", "diagnosis (first, at)", "final", "link", "PI alarm", "accommodated")
+    print("| " + " | ".join(cols) + " | ‖w‖ [N] | ‖w − bias‖ [N] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, over in plan:
+        r = run(args.arm, name, over)
+        at = f" at {r['time']:.3f} s" if r["time"] is not None else ""
+        print(
+            f"| {name} | {r['diagnosis']}{at} | {r['final']} | {r['link'] or '-'} | "
+            f"{'yes' if r['pi_alarm'] else 'no'} | {'yes' if r['accommodated'] else 'no'} | "
+            f"{r['w']:.2f} | {r['w_error']:.2f} |"
+        )
+    print(f"\n({time.perf_counter() - start:.0f} s on this machine)")
+
+
+if __name__ == "__main__":
+    main()
