@@ -409,3 +409,29 @@ def test_a_step_of_the_persons_force_lasts_its_duration():
             ["interaction={kind: step, amplitude: [1.0, 2.0, 3.0], onset: 0.5, duration: 0.0}"],
         )
     assert str(e.value).startswith("interaction.duration: got 0.0, expected a number > 0")
+
+
+def test_the_contact_observer_is_built_from_a_config_file_alone():
+    # the robot, observer and momentum_observer sections: the same observer as the one the
+    # simulator's config builds, and a config that turned it off is refused by name
+    def leaves(x):
+        if isinstance(x, tuple):
+            for y in x:
+                yield from leaves(y)
+        else:
+            yield x
+
+    cfg = load_config(PANDA)
+    made = fdi.ContactObserver(
+        cfg.robot.build(), cfg.momentum, cfg.simulation.dt, cfg.observer.stream
+    )
+    read = fdi.ContactObserver.from_config(PANDA)
+    pairs = list(zip(leaves(read.params), leaves(made.params), strict=True))
+    assert len(pairs) > 10 and all(np.array_equal(a, b) for a, b in pairs)
+    assert read.policy == made.policy
+    with pytest.raises(fdi.ConfigError) as e:
+        fdi.ContactObserver.from_config(PANDA, ["momentum_observer={enabled: false}"])
+    assert str(e.value) == (
+        f"momentum_observer.enabled: false in {PANDA}, expected a config that runs the "
+        "momentum observer"
+    )

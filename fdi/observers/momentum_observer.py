@@ -14,14 +14,17 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..core.errors import FdiError
+from ..core.errors import ConfigError, FdiError
 from ..core.jit import entry_point
 from ..model import rigid_body
 from ..model.robot import Robot, Terms
+from ..model.spec import load_sections
 from .declarations import declaration_report, new_warnings
 from .discrimination import SENSOR_FAULT
 from .momentum_kernel import momentum_step
@@ -38,7 +41,9 @@ from .momentum_params import (
     momentum_params,
     new_momentum_state,
     outcome,
+    parse_momentum,
 )
+from .pi_config import observer_alone, observer_period
 from .pi_params import StreamPolicy
 from .samples import SampleIntake, plausible, sample_limits
 
@@ -127,6 +132,24 @@ class ContactObserver:
                 i.f,
                 False,
             )
+
+    @classmethod
+    def from_config(
+        cls, path: str | os.PathLike[str], overrides: Sequence[str] = ()
+    ) -> ContactObserver:
+        """From a config file's ``robot``, ``observer`` (its declared uncertainty, its
+        ``stream`` policy and period, as ``FaultObserver.from_config`` reads them) and
+        ``momentum_observer`` sections (``key.path=value`` overrides applied first)."""
+        s = load_sections(path, overrides)  # YAML only when a file is read
+        observer = observer_alone(s.top, s.robot)
+        sec = s.top.section("momentum_observer", required=False)
+        cfg = parse_momentum(sec, s.robot, observer.uncertainty)
+        if cfg is None:
+            raise ConfigError(
+                f"momentum_observer.enabled: false in {os.fspath(path)}, expected a config "
+                "that runs the momentum observer"
+            )
+        return cls(s.robot, cfg, observer_period(s.top), observer.stream)
 
     def reset(self) -> None:
         """Forget everything: the next sample starts the observer afresh."""

@@ -21,7 +21,7 @@ from .pi_params import AlarmPolicy, GainDesign, ObserverConfig, StreamPolicy, Un
 from .projection import PROJECTIONS
 from .thresholds import THRESHOLDS
 
-__all__ = ["DEFAULT_PERIOD", "observer_alone", "parse_observer"]
+__all__ = ["DEFAULT_PERIOD", "observer_alone", "observer_period", "parse_observer"]
 
 DEFAULT_PERIOD = 1.0e-3  # [s] the period of an observer whose config gives none
 
@@ -121,10 +121,18 @@ def observer_alone(top: Section, robot: Robot) -> ObserverConfig:
     data = top.data
     obs = dict(top.raw("observer") or {})
     posture = obs.pop("posture", (data.get("initial") or {}).get("q"))
-    period = obs.pop("period", (data.get("simulation") or {}).get("dt", DEFAULT_PERIOD))
-    extra = Section({"posture": posture, "period": period}, "observer", top.base)
+    obs.pop("period", None)
+    extra = Section({"posture": posture}, "observer", top.base)
     q0 = robot.neutral()
     if posture is not None:
         q0 = robot.integrate(robot.neutral(), extra.vector("posture", robot.nv, broadcast=False))
-    dt = extra.number("period", positive=True)
+    dt = observer_period(top)
     return parse_observer(Section(obs, "observer", top.base), robot, q0, dt)
+
+
+def observer_period(top: Section) -> float:
+    """The control period [s] of an observer without a simulation: ``observer.period``,
+    else ``simulation.dt``, else 1 ms."""
+    obs = top.raw("observer") or {}
+    period = obs.get("period", (top.data.get("simulation") or {}).get("dt", DEFAULT_PERIOD))
+    return Section({"period": period}, "observer", top.base).number("period", positive=True)
