@@ -270,3 +270,16 @@ def test_the_integrators_guide_lists_every_diagnosis_series():
     text = (ROOT / "docs" / "integrators.md").read_text()
     for s in DIAGNOSIS_SERIES:
         assert f"`{s.name}`" in text, s.name
+
+
+def test_an_alarm_on_the_first_judged_sample_leaves_no_healthy_ratio():
+    # a bias from t = 0: the alarm latches on the second sample, the first one the observer
+    # can judge; the first sample's residual is zero by construction, not a healthy margin
+    cfg = load_config(CONFIGS / "reyes_kelly.yaml", ["simulation.horizon=0.1", "fault.onset=0.0"])
+    r = fdi.simulate(cfg, "fault")
+    robot = cfg.robot.build()
+    d = fdi.diagnose(
+        fdi.from_series(robot, r.series, "sim"), robot, cfg.observer, momentum=cfg.momentum
+    )
+    assert d.summary["detection_time"] == pytest.approx(1e-3, abs=1e-12)
+    assert d.summary["residual_ratio_max_before_alarm"] is None

@@ -162,8 +162,14 @@ def _summary(
     t = s["t"]
     valid = s["valid"]
     det = obs.detection_time
-    # how close the healthy part came to an alarm: the samples before it latched
+    # how close the healthy part came to an alarm: the samples before it latched, less those
+    # the observer re-synchronised on (the first, and after a gap: their residual is zero by
+    # construction, not a measurement), so that an alarm on the first sample it could judge
+    # leaves no ratio (None), not 0
     ok = valid & np.isfinite(s["residual"]) & (t < det if det is not None else True)
+    ok &= ~s["gap"]
+    if np.any(valid):
+        ok[np.argmax(valid)] = False
     ratio = s["residual"][ok] / np.maximum(s["threshold"][ok], 1e-300)
     period = np.diff(t)
     names = axis_names or obs.robot.axis_names
