@@ -238,3 +238,56 @@ def test_atomic_write_gives_a_new_file_the_usual_permissions(tmp_path):
         os.umask(mask)
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
     assert path.read_bytes() == b"{}" and [p.name for p in tmp_path.iterdir()] == ["r.json"]
+
+
+@pytest.mark.parametrize("module", ["sim", "diagnose", "init", "robots", "campaign"])
+def test_every_command_says_its_version(module, capsys):
+    import importlib
+
+    command = importlib.import_module(f"fdi.cli.{module}")
+    capsys.readouterr()
+    assert command.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"fdi {fdi.__version__}"
+
+
+def test_python_dash_m_fdi_runs_the_commands(capsys):
+    import subprocess
+    import sys
+
+    from fdi.__main__ import main
+
+    assert main(["--version"]) == 0 and capsys.readouterr().out == f"fdi {fdi.__version__}\n"
+    usage = "usage: python -m fdi {sim,diagnose,init,robots,campaign} [ARGS] (each: fdi-COMMAND)"
+    assert main(["nope"]) == 2
+    assert capsys.readouterr().err == f"{usage}\nfdi: error: unknown command 'nope'\n"
+    assert main([]) == 2 and capsys.readouterr().err.endswith("fdi: error: a command is required\n")
+    # a command through the interpreter, as a user types it
+    done = subprocess.run(
+        [sys.executable, "-m", "fdi", "robots", "--version"], capture_output=True, text=True
+    )
+    assert done.returncode == 0 and done.stdout == f"fdi {fdi.__version__}\n"
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 6])
+def test_the_console_table_lines_up_for_any_number_of_task_axes(m):
+    # the estimate column ends where its title does, with the widest numbers in it
+    from types import SimpleNamespace
+
+    s = {
+        "detected": True,
+        "detection_delay": 1e-3,
+        "false_alarms": 0,
+        "fault_estimate_final": [-100.0] * m,
+        "identification_error_final": 0.5,
+        "impedance_error_rms_after_fault": 1e-3,
+        "impedance_error_final": 1e-3,
+        "realtime_factor": 50.0,
+        "diagnosis": "sensor_fault",
+        "diagnosis_final": "sensor_fault",
+        "contact_link": None,
+    }
+    row = cli._row(SimpleNamespace(name="fault", summary=SimpleNamespace(to_dict=lambda: s)), m)
+    title = cli.header(m)
+    assert row.index("]") + 1 == title.index("w final [N]") + len("w final [N]")
+    for name, value in (("id.err[N]", "0.50"), ("RTF", "50.0")):
+        assert row.index(value) + len(value) == title.index(name) + len(name), name

@@ -30,7 +30,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("log", metavar="LOG", help="log file (.csv, .csv.gz, .parquet) or bag")
     p.add_argument("--config", required=True, metavar="CONFIG", help="robot/observer YAML file")
-    p.add_argument("--out", metavar="DIR", help="output folder (default runs/<log name>)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default runs/diagnosis_<log name>)")
     p.add_argument(
         "--set",
         action="append",

@@ -10,6 +10,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .._version import __version__
 from ..config.generate import generate, write
 from ..core.errors import FdiError
 from .console import Parser, console, guarded
@@ -32,6 +33,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", metavar="FILE", help="the config to write (default <arm>.yaml)")
     p.add_argument("--force", action="store_true", help="replace --out if it is a file already")
     p.add_argument("--seed", type=int, default=0, help="seed of the posture search")
+    p.add_argument("--version", action="version", version=f"fdi {__version__}")
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
+from .._version import __version__
 from ..core.errors import ModelError
 from .catalog import arm_report, list_arms, refused_robots
 from .console import Parser, console, log
@@ -45,6 +46,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="on a whole robot, the frame the arm starts from: only the chain of joints "
         "from it to --tip moves, the others are locked (config key robot.base)",
     )
+    p.add_argument("--version", action="version", version=f"fdi {__version__}")
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:

@@ -66,7 +66,13 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _row(r: RunResult) -> str:
+def _w_width(m: int) -> int:
+    """The width of the "w final" column: m numbers of up to 7 characters ("-100.00"),
+    comma-separated in brackets, never narrower than its title."""
+    return max(len("w final [N]"), 9 * m)
+
+
+def _row(r: RunResult, m: int) -> str:
     s = r.summary.to_dict()
 
     def num(key: str, scale: float = 1.0, fmt: str = "{:.2f}") -> str:
@@ -76,9 +82,9 @@ def _row(r: RunResult) -> str:
     w = s.get("fault_estimate_final") or []
     return (
         f"{r.name:<13} {('yes' if s['detected'] else 'no'):<9} {num('detection_delay', 1e3):>10}"
-        f" {s['false_alarms']:>6} {'[' + ', '.join(f'{x:.2f}' for x in w) + ']':>18}"
+        f" {s['false_alarms']:>6} {'[' + ', '.join(f'{x:.2f}' for x in w) + ']':>{_w_width(m)}}"
         f" {num('identification_error_final'):>9} {num('impedance_error_rms_after_fault', 1e3):>10}"
-        f" {num('impedance_error_final', 1e3):>9} {num('realtime_factor', 1.0, '{:.1f}'):>6}"
+        f" {num('impedance_error_final', 1e3):>10} {num('realtime_factor', 1.0, '{:.1f}'):>6}"
         f"  {_diagnosis(s)}"
     )
 
@@ -91,10 +97,13 @@ def _diagnosis(s: dict[str, Any]) -> str:
     return text
 
 
-HEADER = (
-    f"{'scenario':<13} {'detected':<9} {'delay[ms]':>10} {'FA':>6} {'w final [N]':>18}"
-    f" {'id.err[N]':>9} {'xi rms[mm]':>10} {'xi end[mm]':>9} {'RTF':>6}  diagnosis"
-)
+def header(m: int) -> str:
+    """The table's title line for an arm of m task axes (its columns as ``_row`` fills)."""
+    return (
+        f"{'scenario':<13} {'detected':<9} {'delay[ms]':>10} {'FA':>6} "
+        f"{'w final [N]':>{_w_width(m)}} {'id.err[N]':>9} {'xi rms[mm]':>10} "
+        f"{'xi end[mm]':>10} {'RTF':>6}  diagnosis"
+    )
 
 
 def run(cfg: Config, args: argparse.Namespace) -> int:
@@ -122,7 +131,7 @@ def _simulate_into(
     results: dict[str, RunResult] = {}
     joints = [robot.model.names[i] for i in range(1, robot.model.njoints)]
     columns = column_names(_config_names(robot), joints, robot.axis_names)
-    print(HEADER)
+    print(header(robot.m))
     try:
         for r in simulate_all(cfg, names, ideal=args.ideal, robot=robot, engine=args.engine):
             # a finished scenario is written whole: an interrupt waits until it is
@@ -135,7 +144,7 @@ def _simulate_into(
                 summary["files"] = folder.files()
                 summary["scenarios"][name] = r.summary.to_dict()
                 write_json(folder.path("summary.json"), summary)
-            print(_row(r), flush=True)
+            print(_row(r, robot.m), flush=True)
             if not r.completed:
                 raise KeyboardInterrupt
         summary["warnings"] = run_warnings(cfg, robot, results)
