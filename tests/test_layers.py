@@ -38,8 +38,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("campaign",),
     ("cli",),
 )
-# the root modules: the version is read by anything; the package's face and the old paths
-# of fdi 0.2 (read by the four package faces that took an old module's name) sit on top
+# the root modules: the version is read by anything; the package's face, `python -m fdi`
+# (__main__, the console scripts' dispatcher) and the old paths of fdi 0.2 (read by the
+# four package faces that took an old module's name) sit on top
 ANYWHERE = {"_version"}
 FACES_MAY_IMPORT = {"_legacy"}
 
@@ -90,7 +91,7 @@ def wrong_way_imports(graph: dict[str, set[str]]) -> list[str]:
             if src == dst or dst in ANYWHERE:
                 continue
             face = mod in ("", *row) and dst in FACES_MAY_IMPORT
-            if face or mod == "" or (mod == "_legacy" and dst in row):
+            if face or mod in ("", "__main__") or (mod == "_legacy" and dst in row):
                 continue
             if src not in row or dst not in row:
                 bad.append(f"{mod} -> {dep} (a root module outside the rule)")
@@ -128,6 +129,7 @@ def test_every_folder_imports_only_the_folders_below_it():
     graph = module_graph()
     assert {_folder(m) for m in graph} == {f for row in LAYERS for f in row} | {
         "",
+        "__main__",
         "_legacy",
         "_version",
     }
