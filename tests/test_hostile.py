@@ -29,6 +29,18 @@ def _line(capsys) -> str:
     return err.strip()
 
 
+def _made_log(tmp_path: Path) -> Path:
+    """A fault run's CSV log, fdi-sim's, copied out of its run folder."""
+    assert _sim(tmp_path / "made", "--log", "csv") == 0
+    log = tmp_path / "log.csv"
+    shutil.copy(tmp_path / "made" / "fault.log.csv", log)
+    return log
+
+
+def _diagnose(log: Path, out: Path) -> int:
+    return fdi_diagnose.main([str(log), "--config", str(REAL), "--out", str(out), "--no-plots"])
+
+
 def _victim(tmp_path: Path) -> Path:
     victim = tmp_path / "victim.txt"
     victim.write_bytes(SECRET)
@@ -49,11 +61,9 @@ def test_a_lock_planted_as_a_symlink_is_refused_and_its_target_untouched(command
     if command == "fdi-sim":
         rc = _sim(out)
     else:
-        log = tmp_path / "log.csv"
-        assert _sim(tmp_path / "made", "--log", "csv") == 0
-        shutil.copy(tmp_path / "made" / "fault.log.csv", log)
+        log = _made_log(tmp_path)
         capsys.readouterr()
-        rc = fdi_diagnose.main([str(log), "--config", str(REAL), "--out", str(out), "--no-plots"])
+        rc = _diagnose(log, out)
     assert rc == 2
     assert _line(capsys) == (
         f"{command}: error: --out: the lock {work / '.out.lock'} is a symbolic link, which fdi "
@@ -92,7 +102,7 @@ def test_fdi_diagnose_never_replaces_the_folder_that_holds_its_log(tmp_path, cap
     log = run / "fault.log.csv"
     kept = log.read_bytes()
     capsys.readouterr()
-    rc = fdi_diagnose.main([str(log), "--config", str(REAL), "--out", str(run), "--no-plots"])
+    rc = _diagnose(log, run)
     assert rc == 2
     assert _line(capsys) == (
         f"fdi-diagnose: error: --out: {run} holds {log}, an input of this run; a run replaces "
@@ -180,9 +190,7 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_half_written(
     out = tmp_path / "out"
     assert _sim(out) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    log = tmp_path / "log.csv"
-    assert _sim(tmp_path / "made", "--log", "csv") == 0
-    shutil.copy(tmp_path / "made" / "fault.log.csv", log)
+    log = _made_log(tmp_path)
     capsys.readouterr()
     real, calls = atomic.os.fsync, []
 
@@ -196,7 +204,7 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_half_written(
     if command == "fdi-sim":
         rc = _sim(out)
     else:
-        rc = fdi_diagnose.main([str(log), "--config", str(REAL), "--out", str(out), "--no-plots"])
+        rc = _diagnose(log, out)
     assert rc == 1
     assert _line(capsys) == f"{command}: error: No space left on device"
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -21,7 +21,7 @@ from ..core.series import Series
 from ..model.robot import Robot
 from ..model.sensor import SensorConfig, SensorModel
 from ..observers.momentum_observer import ContactObserver
-from ..observers.momentum_params import DIAGNOSES, MomentumConfig
+from ..observers.momentum_params import DIAGNOSES, MomentumConfig, paper_outcome
 from ..observers.pi_observer import FaultObserver
 from ..observers.pi_params import ObserverConfig
 from .schema import LogData
@@ -127,28 +127,11 @@ def diagnose(
     }
     summary = _summary(obs, series, log, axis_names, completed)
     if contact is not None:
-        o = contact.outcome()
-        summary |= {
-            "diagnosis": o.diagnosis,
-            "diagnosis_time": o.time,
-            "diagnosis_final": o.final,
-            "diagnosis_changes": [[t, d] for t, d in o.changes],
-            "contact_link": o.contact_link,
-            "contact_links": o.contact_links,
-            "declarations": contact.declarations(),
-        }
+        summary |= contact.outcome().summary_fields()
+        summary["declarations"] = contact.declarations()
     else:  # the paper's: every alarm is a sensor fault
-        det = obs.detection_time
-        d = "sensor_fault" if obs.alarm else "none"
-        summary |= {
-            "diagnosis": d,
-            "diagnosis_time": det,
-            "diagnosis_final": d,
-            "diagnosis_changes": [] if det is None else [[det, d]],
-            "contact_link": None,
-            "contact_links": [],
-            "declarations": obs.declarations(),
-        }
+        summary |= paper_outcome(obs.detection_time if obs.alarm else None).summary_fields()
+        summary["declarations"] = obs.declarations()
     return Diagnosis(series, summary, completed)
 
 

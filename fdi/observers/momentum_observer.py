@@ -38,6 +38,8 @@ from .momentum_params import (
     RATIO,
     MomentumConfig,
     MomentumOutcome,
+    contact_links,
+    first_held,
     momentum_params,
     new_momentum_state,
     outcome,
@@ -227,7 +229,10 @@ class ContactObserver:
         before any sample)."""
         S = self.state
         sc = S.scal
-        o = self.outcome()
+        # per sample: the first diagnosis from two scalars, the link only after a contact
+        # (not the whole outcome with its list of changes)
+        first, since = first_held(S)
+        link, _ = contact_links(self.params, S, self.robot)
         alarm = sc[ALARM] != 0.0
         stamp = t if t is not None else (self._t if self._t is not None else math.nan)
         held = int(sc[HELD])
@@ -240,9 +245,9 @@ class ContactObserver:
             float(sc[ALARM_TIME]) if alarm else None,
             DIAGNOSES[int(sc[INSTANT])],
             DIAGNOSES[held],
-            o.diagnosis,
-            o.time,
-            o.contact_link,
+            first,
+            since,
+            link,
             self._valid and int(sc[INSTANT]) == SENSOR_FAULT,
             sc[CONFIRMED] != 0.0,
             self._valid,

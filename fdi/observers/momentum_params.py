@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -61,10 +61,13 @@ __all__ = [
     "MomentumParams",
     "MomentumState",
     "contact_candidates",
+    "contact_links",
+    "first_held",
     "link_name",
     "momentum_params",
     "new_momentum_state",
     "outcome",
+    "paper_outcome",
     "parse_momentum",
 ]
 
@@ -179,6 +182,18 @@ class MomentumOutcome(NamedTuple):
     changes: list[tuple[float, str]]
     contact_link: str | None
     contact_links: list[str]
+
+    def summary_fields(self) -> dict[str, Any]:
+        """The summary keys it fills, in the simulator's and the diagnoser's summary.json
+        alike (docs/series.md)."""
+        return {
+            "diagnosis": self.diagnosis,
+            "diagnosis_time": self.time,
+            "diagnosis_final": self.final,
+            "diagnosis_changes": [(float(t), str(d)) for t, d in self.changes],
+            "contact_link": self.contact_link,
+            "contact_links": list(self.contact_links),
+        }
 
 
 def parse_momentum(sec: Section, robot: Robot, default: Uncertainty) -> MomentumConfig | None:
@@ -305,20 +320,36 @@ def new_momentum_state(n: int, m: int, links: int) -> MomentumState:
 
 def outcome(P: MomentumParams, S: MomentumState, robot: Robot) -> MomentumOutcome:
     """The run's diagnosis from the observer's state (see ``MomentumOutcome``)."""
-    sc = S.scal
-    first = int(sc[FIRST_CODE])
-    count = min(int(sc[N_CHANGES]), MAX_CHANGES)
+    count = min(int(S.scal[N_CHANGES]), MAX_CHANGES)
     changes = [(float(S.changes[i, 0]), DIAGNOSES[int(S.changes[i, 1])]) for i in range(count)]
-    contact = first == CONTACT or any(d == DIAGNOSES[CONTACT] for _, d in changes)
-    link, links = (None, []) if not contact else _best_link(P, S, robot)
-    return MomentumOutcome(
-        DIAGNOSES[first],
-        None if first == NONE else float(sc[FIRST_TIME]),
-        DIAGNOSES[int(sc[HELD])],
-        changes,
-        link,
-        links,
-    )
+    link, links = contact_links(P, S, robot)
+    return MomentumOutcome(*first_held(S), DIAGNOSES[int(S.scal[HELD])], changes, link, links)
+
+
+def paper_outcome(detection_time: float | None) -> MomentumOutcome:
+    """The paper's diagnosis, without a momentum observer: the PI observer's alarm, at
+    detection_time [s] (None: it never latched), is a sensor fault."""
+    if detection_time is None:
+        return MomentumOutcome("none", None, "none", [], None, [])
+    t = float(detection_time)
+    return MomentumOutcome("sensor_fault", t, "sensor_fault", [(t, "sensor_fault")], None, [])
+
+
+def first_held(S: MomentumState) -> tuple[str, float | None]:
+    """The first diagnosis held and when it began [s] (None for ``none``)."""
+    first = int(S.scal[FIRST_CODE])
+    return DIAGNOSES[first], None if first == NONE else float(S.scal[FIRST_TIME])
+
+
+def contact_links(
+    P: MomentumParams, S: MomentumState, robot: Robot
+) -> tuple[str | None, list[str]]:
+    """The best link and the consistent ones of the last episode of contact, (None, [])
+    if no contact was ever held: cheap then, so a streaming estimate may ask every sample."""
+    held = S.scal[FIRST_CODE] == CONTACT
+    for i in range(min(int(S.scal[N_CHANGES]), MAX_CHANGES)):  # a few changes at most
+        held = held or S.changes[i, 1] == CONTACT
+    return _best_link(P, S, robot) if held else (None, [])
 
 
 CONSISTENT_SHARE = 0.9  # a link is consistent with an episode it explains this much of

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..core.clock import time_of
 from ..core.jit import kernel
-from ..observers.momentum_params import MomentumOutcome
+from ..observers.momentum_params import MomentumOutcome, paper_outcome
 
 __all__ = ["MetricsParams", "Summary", "metrics_params", "metrics_step", "new_accumulator"]
 
@@ -212,11 +212,7 @@ class Summary:
     ) -> Summary:
         """The summary of a run from its accumulator and its observer's final state."""
         k = int(acc[SAMPLES])
-        d = (
-            diagnosis
-            if diagnosis is not None
-            else MomentumOutcome("none", None, "none", [], None, [])
-        )
+        d = diagnosis if diagnosis is not None else paper_outcome(None)
         det = None if math.isnan(detection_time) else float(detection_time)
         detected = det is not None and faulty and det >= onset
         w = acc[HEAD + n : HEAD + n + m]
@@ -254,11 +250,6 @@ class Summary:
             realtime_factor=t_end / wall if k > 1 and wall > 0 else None,
             completed=bool(completed),
             engine=engine,
-            diagnosis=d.diagnosis,
-            diagnosis_time=d.time,
-            diagnosis_final=d.final,
-            diagnosis_changes=[(float(t), str(c)) for t, c in d.changes],
-            contact_link=d.contact_link,
-            contact_links=list(d.contact_links),
+            **d.summary_fields(),
             declarations=declarations,
         )

@@ -22,7 +22,7 @@ from ..core.bounds import onset_warning
 from ..core.errors import SimulationError
 from ..model.robot import Robot
 from ..observers.declarations import declaration_report
-from ..observers.momentum_params import MomentumOutcome, outcome
+from ..observers.momentum_params import MomentumOutcome, outcome, paper_outcome
 from ..observers.pi_params import DET_TIME, ObserverConfig
 from ..world.pinocchio_plant import Plant
 from .checks import failure, warn_substeps
@@ -112,9 +112,7 @@ def diagnosis_outcome(R: Run, robot: Robot) -> MomentumOutcome:
     if R.params.momentum.enabled:
         return outcome(R.params.momentum, R.state.momentum, robot)
     det = float(R.state.observers[0].scal[DET_TIME])
-    if np.isnan(det):
-        return MomentumOutcome("none", None, "none", [], None, [])
-    return MomentumOutcome("sensor_fault", det, "sensor_fault", [(det, "sensor_fault")], None, [])
+    return paper_outcome(None if np.isnan(det) else det)
 
 
 def declarations_outcome(R: Run) -> dict[str, Any] | None:
