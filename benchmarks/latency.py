@@ -1,8 +1,14 @@
-"""The streaming observer's latency, as a real 1 kHz loop sees it, on the paper's arm and
-Panda: p50, p99, p99.9 and max of ``FaultObserver.update`` and ``step`` over --calls calls,
-and the memory each call allocates (tracemalloc), side by side in one run with the
-hand-written closed-form observer of the paper's arm called the same way (floor.py's
-``stream_update``: the floor of a Python loop calling compiled code once per sample).
+"""The streaming diagnosis's latency, as a real 1 kHz loop sees it, on the paper's arm and
+Panda: p50, p99, p99.9 and max over --calls calls, and the memory each call allocates
+(tracemalloc), side by side in one run, of
+
+- the whole pipeline, ``Diagnoser.update`` and ``step`` (the sensor's conversion, the
+  momentum observer, the PI observer and the accommodation in one compiled call), with the
+  reading in the task axes and, on Panda, the raw 6-D reading of a sensor at the hand;
+- each part alone: ``FaultObserver.update`` and ``step``, ``ContactObserver.update``,
+  ``SensorModel.to_task``;
+- the hand-written closed-form observer of the paper's arm called the same way (floor.py's
+  ``stream_update``: the floor of a Python loop calling compiled code once per sample).
 
 The samples are those of a simulated fault run of each arm (the shipped config, its fault
 at 2 s), replayed with their own timestamps. Run from benchmarks/:
@@ -18,25 +24,68 @@ import json
 import time
 import tracemalloc
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 from floor import new_stream_state, stream_update
 
 import fdi
 from fdi.core.jit import entry_point
+from fdi.model.sensor import SensorConfig, SensorModel
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def samples(config: str, calls: int) -> tuple[fdi.Robot, fdi.Config, fdi.LogData]:
+# a sensor at Panda's hand flange with a tool and a tare, reporting as most sensors do
+HAND = SensorConfig(
+    frame="panda_hand",
+    reports="wrench_on_sensor",
+    tool_mass=0.7,
+    tool_com=np.array([0.01, -0.02, 0.06]),
+    tare=np.array([1.5, -0.5, 2.0, 0.05, -0.02, 0.01]),
+)
+
+
+class Samples(NamedTuple):
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    wrench: np.ndarray  # (N, columns): the reading each contender takes
+
+
+def samples(config: str, calls: int) -> tuple[fdi.Robot, fdi.Config, Samples]:
     horizon = calls / 1000.0 + 0.001
     cfg = fdi.load_config(ROOT / "configs" / f"{config}.yaml", [f"simulation.horizon={horizon}"])
-    result = fdi.simulate(cfg, "fault")
-    robot = cfg.robot.build()
-    return robot, cfg, fdi.from_series(robot, result.series, config)
+    s = fdi.simulate(cfg, "fault").series
+    return (
+        cfg.robot.build(),
+        cfg,
+        Samples(s["t"], s["q"], s["v_measured"], s["tau"], s["f_measured"]),
+    )
 
 
-def timed(call, log: fdi.LogData, calls: int) -> np.ndarray:
+def raw_readings(robot: fdi.Robot, cfg: SensorConfig, log: Samples) -> Samples:
+    """The same samples as a sensor at ``cfg.frame`` reads them (6-D, in its frame and sign,
+    with the tool's weight and the tare): the sensor model run backwards with Pinocchio's
+    force action, no moment about the end effector."""
+    model, data = robot.model, robot.model.createData()
+    fid, sign = model.getFrameId(cfg.frame), -1.0 if cfg.reports == "wrench_on_sensor" else 1.0
+    out = np.empty((len(log.t), 6))
+    for k, (q, f) in enumerate(zip(log.q, log.wrench, strict=True)):
+        pin.framesForwardKinematics(model, data, q)
+        S, E = data.oMf[fid], data.oMf[robot.frame_id]
+        wrench = np.zeros(6)
+        wrench[list(robot.rows)] = f
+        in_S = pin.SE3(S.rotation, S.translation - E.translation).actInv(pin.Force(wrench))
+        hold = -cfg.tool_mass * (S.rotation.T @ model.gravity.linear)
+        in_S = in_S + pin.SE3(np.eye(3), cfg.tool_com).act(pin.Force(hold, np.zeros(3)))
+        out[k] = sign * in_S.vector + cfg.tare
+    return log._replace(wrench=out)
+
+
+def timed(call, log: Samples, calls: int) -> np.ndarray:
     """Nanoseconds of each call, the garbage collector off as a real loop would have it."""
     ns = np.empty(calls)
     t, q, v, tau, f = log.t, log.q, log.v, log.tau, log.wrench
@@ -53,7 +102,7 @@ def timed(call, log: fdi.LogData, calls: int) -> np.ndarray:
     return ns[1:]
 
 
-def allocations(call, log: fdi.LogData, start: int, count: int) -> tuple[float, float]:
+def allocations(call, log: Samples, start: int, count: int) -> tuple[float, float]:
     """(bytes still held after the calls, per call; the largest transient bytes of one call)
     measured with tracemalloc (which slows the calls: not timed)."""
     t, q, v, tau, f = log.t, log.q, log.v, log.tau, log.wrench
@@ -106,14 +155,35 @@ def stats(ns: np.ndarray) -> dict[str, float]:
     }
 
 
-def contenders(robot: fdi.Robot, cfg: fdi.Config, arm: str) -> dict[str, object]:
-    """name -> a function making a fresh callable (a new observer, or a new floor state)."""
-    out: dict[str, object] = {
-        "update": lambda: fdi.FaultObserver(robot, cfg.observer).update,
-        "step": lambda: fdi.FaultObserver(robot, cfg.observer).step,
+def contenders(robot: fdi.Robot, cfg: fdi.Config, arm: str) -> dict[str, tuple[object, bool]]:
+    """name -> (a function making a fresh callable, whether it takes the raw 6-D reading)."""
+
+    def diagnoser(sensor: SensorConfig | None) -> fdi.Diagnoser:
+        return fdi.Diagnoser(
+            robot, cfg.observer, sensor, cfg.momentum, cfg.accommodation, cfg.simulation.dt
+        )
+
+    def contact() -> fdi.ContactObserver:
+        return fdi.ContactObserver(robot, cfg.momentum, cfg.simulation.dt, cfg.observer.stream)
+
+    def to_task():
+        model = SensorModel(robot, HAND)
+        return lambda t, q, v, tau, f: model.to_task(q, f)
+
+    out: dict[str, tuple[object, bool]] = {
+        "Diagnoser.update": (lambda: diagnoser(None).update, False),
+        "Diagnoser.step": (lambda: diagnoser(None).step, False),
+    }
+    if arm == "panda":
+        out["Diagnoser.step, raw 6-D"] = (lambda: diagnoser(HAND).step, True)
+        out["SensorModel.to_task"] = (to_task, True)
+    out |= {
+        "ContactObserver.update": (lambda: contact().update, False),
+        "FaultObserver.update": (lambda: fdi.FaultObserver(robot, cfg.observer).update, False),
+        "FaultObserver.step": (lambda: fdi.FaultObserver(robot, cfg.observer).step, False),
     }
     if arm == "reyes_kelly":
-        out["closed-form floor"] = lambda: floor_call(cfg)[0]
+        out["closed-form floor"] = (lambda: floor_call(cfg)[0], False)
     return out
 
 
@@ -125,16 +195,17 @@ def main() -> None:
     rows: dict[str, dict[str, float]] = {}
     for arm in ("reyes_kelly", "panda"):
         robot, cfg, log = samples(arm, args.calls)
+        raw = raw_readings(robot, HAND, log) if arm == "panda" else log
         makers = contenders(robot, cfg, arm)
         # in one run, taken in turn twice: the better of the two passes per contender
         best: dict[str, dict[str, float]] = {}
         for _ in range(2):
-            for name, make in makers.items():
-                s = stats(timed(make(), log, args.calls))
+            for name, (make, takes_raw) in makers.items():
+                s = stats(timed(make(), raw if takes_raw else log, args.calls))
                 if name not in best or s["p50_us"] < best[name]["p50_us"]:
                     best[name] = s
-        for name, make in makers.items():
-            held, peak = allocations(make(), log, 0, 2000)
+        for name, (make, takes_raw) in makers.items():
+            held, peak = allocations(make(), raw if takes_raw else log, 0, 2000)
             best[name].update({"held_bytes_per_call": held, "peak_bytes_per_call": peak})
             rows[f"{arm} {name}"] = best[name]
         if arm == "reyes_kelly":
@@ -148,15 +219,18 @@ def main() -> None:
             rows[f"{arm} closed-form floor"]["w_difference_N"] = float(
                 np.abs(st[40:42] - obs.w).max()
             )
-    head = f"{'observer':<30} {'p50':>7} {'p99':>7} {'p99.9':>7} {'max':>8}"
+    head = f"{'call':<38} {'p50':>7} {'p99':>7} {'p99.9':>7} {'max':>8}"
     print(head + f"  {'held B':>7} {'peak B':>7}   [us per call; bytes per call]")
     for name, r in rows.items():
         print(
-            f"{name:<30} {r['p50_us']:7.2f} {r['p99_us']:7.2f} {r['p99.9_us']:7.2f} "
+            f"{name:<38} {r['p50_us']:7.2f} {r['p99_us']:7.2f} {r['p99.9_us']:7.2f} "
             f"{r['max_us']:8.1f}  {r['held_bytes_per_call']:7.1f} {r['peak_bytes_per_call']:7.0f}"
         )
-    rk = rows["reyes_kelly update"]["p50_us"] / rows["reyes_kelly closed-form floor"]["p50_us"]
-    print(f"\nreyes_kelly: update p50 is {rk:.1f} x the closed-form floor's, in the same run")
+    floor = rows["reyes_kelly closed-form floor"]["p50_us"]
+    print()
+    for name in ("FaultObserver.update", "Diagnoser.step"):
+        rk = rows[f"reyes_kelly {name}"]["p50_us"] / floor
+        print(f"reyes_kelly: {name} p50 is {rk:.1f} x the closed-form floor's, in the same run")
     print(
         f"closed-form floor against fdi, |w| difference at the end: "
         f"{rows['reyes_kelly closed-form floor']['w_difference_N']:.2e} N"

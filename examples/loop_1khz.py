@@ -1,16 +1,15 @@
-"""A 1 kHz control loop with both observers inside, against a simulated arm.
+"""The paper's whole scheme in a user's own 1 kHz loop, against a plant fdi did not write.
 
-What an integrator writes around fdi on a real robot, with the robot replaced by a
-simulation of the paper's arm (``pin.aba`` and RK4 at 1 ms, with its Coulomb
-friction): each millisecond, read the state and the wrist sensor, take the sample into
-the momentum observer and then the fault observer (the torque applied over the period that
-just ended; the fault observer learns only what the first holds a sensor fault), subtract
-the estimate from the reading once a sensor fault is confirmed, and send the impedance
-controller's torque. The
-interaction force is the paper's f_ext = 30 tanh(0.2 t) N per axis; the sensor gains a
-bias of [10, 8] N at 2 s, and one reading in a thousand is NaN (a dropped packet). The
-loop is paced to the wall clock (``--no-pace`` runs it as fast as it can) and reports the
-observers' share of each period.
+What an integrator writes around fdi on a real robot, with the robot replaced by the
+user's own simulation of the paper's arm (``pin.aba`` and RK4 at 1 ms, with its Coulomb
+friction, written here and not fdi's plant). Each millisecond: read the state and the
+wrist sensor, give the sample to ``fdi.Diagnoser`` (the torque applied over the period
+that just ended), and send the torque ``fdi.ImpedanceController`` computes from the
+diagnoser's corrected force (the estimate subtracted once a sensor fault is confirmed).
+Both are built from the shipped config alone. The interaction force is the paper's
+f_ext = 30 tanh(0.2 t) N per axis; the sensor gains a bias of [10, 8] N at 2 s, and one
+reading in a thousand is NaN (a dropped packet). The loop is paced to the wall clock
+(``--no-pace`` runs it as fast as it can) and reports the diagnosis's share of each period.
 
     python examples/loop_1khz.py [--seconds 4] [--no-pace]
 """
@@ -57,26 +56,19 @@ def simulated_arm(robot: fdi.Robot, q, v, tau, f_ext):
     return q, v
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--no-pace", action="store_true", help="do not wait for the wall clock")
-    args = ap.parse_args()
-    cfg = fdi.load_config(ROOT / "configs" / "reyes_kelly.yaml")
-    robot = cfg.robot.build()
-    observer = fdi.FaultObserver(robot, cfg.observer)
-    # the momentum observer tells a sensor fault from a person pushing the arm: the PI
-    # estimate learns only from a sensor fault, and is subtracted only once it is confirmed
-    contact = fdi.ContactObserver(robot, cfg.momentum, DT, cfg.observer.stream)
-    observer.check_declarations = False  # the contact observer checks them, and tells a
-    # fault's onset from a force faster than declared
-    controller = fdi.ImpedanceController(robot, cfg.controller, DT, cfg.simulation.q0)
-    q, v = np.array(cfg.simulation.q0), np.zeros(robot.nv)
-    p0 = robot.ee_position(q)
-    hold = fdi.Reference(p0, np.zeros(robot.m), np.zeros(robot.m))
+    args = ap.parse_args(argv)
+    config = ROOT / "configs" / "reyes_kelly.yaml"
+    diagnoser = fdi.Diagnoser.from_config(config)  # sensor, both observers, accommodation
+    controller = fdi.ImpedanceController.from_config(config)  # holds the first sample's pose
+    robot = diagnoser.robot
+    q, v = robot.integrate(robot.neutral(), np.array([-0.5, 1.5])), np.zeros(robot.nv)
     rng = np.random.default_rng(0)
-    tau_prev = None
-    spent, late = [], 0
+    tau = None
+    spent, late, errors = [], 0, []
     start = time.perf_counter()
     steps = round(args.seconds / DT)
     for k in range(steps):
@@ -89,33 +81,44 @@ def main() -> None:
         reading = f_ext + (BIAS if t >= ONSET else 0.0)
         if rng.random() < 1e-3:
             reading = np.full(robot.m, np.nan)
-        # diagnose
+        # diagnose, and act on the corrected force (the model terms computed once, shared)
         t0 = time.perf_counter()
-        c = contact.update(t, q, v, tau_prev, reading)
-        est = observer.update(t, q, v, tau_prev, reading, may_adapt=c.may_adapt)
+        d = diagnoser.update(t, q, v, tau, reading)
         spent.append(time.perf_counter() - t0)
-        terms = robot.terms(q, v)  # the controller's (Pinocchio)
-        # act: accommodate a confirmed sensor fault, and hold the reading when it was invalid
-        f = reading if est.valid else np.zeros(robot.m)
-        if c.accommodate:
-            f = f - est.w
-        out = controller.step(q, v, terms, hold, f, f)
-        tau_prev = out.tau
+        if d.valid:  # an invalid reading: keep the last torque for this period
+            tau = controller.update(
+                t, q, v, d.corrected, d.corrected_feedforward, diagnoser.terms
+            ).copy()
+        elif tau is None:
+            tau = np.zeros(robot.nv)
+        errors.append(np.linalg.norm(controller.state.error))
         if not args.no_pace and time.perf_counter() - start > t + DT:
             late += 1
-        q, v = simulated_arm(robot, q, v, out.tau, f_ext)
+        q, v = simulated_arm(robot, q, v, tau, f_ext)
     spent_us = 1e6 * np.array(spent)
-    print(f"{steps} periods of 1 ms; both observers' updates (model terms included) took:")
     p50, p99, p999 = np.percentile(spent_us, [50, 99, 99.9])
+    out = diagnoser.outcome()
+    result = {
+        "detection_time": d.detection_time,
+        "w": d.w.tolist(),
+        "diagnosis": out.diagnosis if out else None,
+        "diagnosis_time": out.time if out else None,
+        "accommodated": d.accommodated,
+        "sensor_ok": d.sensor_ok,
+        "error_final": float(errors[-1]),
+        "p50_us": float(p50),
+    }
+    print(f"{steps} periods of 1 ms; Diagnoser.update (model terms included) took:")
     print(f"  p50 {p50:.1f} us, p99 {p99:.1f} us, p99.9 {p999:.1f} us, max {spent_us.max():.1f} us")
     if not args.no_pace:
         print(f"  periods that overran their millisecond: {late}")
-    det = observer.detection_time
     print(
-        f"bias {BIAS.tolist()} N at {ONSET} s: detected at {det} s, estimate "
-        f"{np.round(observer.w, 2).tolist()} N, sensor ok: {observer.sensor_ok}, diagnosis: "
-        f"{contact.outcome().diagnosis} at {contact.outcome().time} s"
+        f"bias {BIAS.tolist()} N at {ONSET} s: detected at {d.detection_time} s, estimate "
+        f"{np.round(d.w, 2).tolist()} N, diagnosis: {result['diagnosis']} at "
+        f"{result['diagnosis_time']} s, accommodated: {d.accommodated}, impedance error "
+        f"{1e3 * errors[-1]:.2f} mm"
     )
+    return result
 
 
 if __name__ == "__main__":

@@ -51,6 +51,7 @@ if TYPE_CHECKING:
     from .observers.momentum_observer import ContactEstimate, ContactObserver
     from .observers.pi_observer import Estimate, FaultObserver
     from .observers.pi_params import ObserverConfig, StreamPolicy
+    from .pipeline.diagnoser import Diagnoser, DiagnoserOutput
     from .sim.batch import simulate_batch, vary
     from .sim.detectability import minimum_detectable_bias
     from .sim.experiment import Config, SimulationConfig
@@ -72,6 +73,8 @@ _EXPORTS: dict[str, str] = {
     "Contact": "world.contact",
     "ContactEstimate": "observers.momentum_observer",
     "ContactObserver": "observers.momentum_observer",
+    "Diagnoser": "pipeline.diagnoser",
+    "DiagnoserOutput": "pipeline.diagnoser",
     "ControlOutput": "control.impedance_controller",
     "ControllerConfig": "control.controller",
     "DesignError": "core.errors",
@@ -144,6 +147,8 @@ __all__ = [
     "ControlOutput",
     "ControllerConfig",
     "DesignError",
+    "Diagnoser",
+    "DiagnoserOutput",
     "Diagnosis",
     "DiagnosisSetup",
     "Estimate",

@@ -32,7 +32,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("io",),
     ("model",),
     ("world", "observers", "control"),
-    ("sim", "logs"),
+    ("sim", "logs", "pipeline"),
     ("config",),
     ("figures",),
     ("campaign",),

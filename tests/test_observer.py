@@ -308,21 +308,56 @@ def test_a_non_finite_sample_is_skipped_and_flagged():
     assert est.valid and np.isfinite(est.residual)
 
 
+def _feed(obs, s, ack_at=None):
+    """Feed a run's samples to obs; acknowledge once at the first sample at or after ack_at
+    [s]. Returns the estimates, and the state just after the acknowledgement."""
+    out, acked = [], None
+    for k in range(len(s["t"])):
+        tau = s["tau"][k - 1] if k else None
+        out.append(obs.update(s["t"][k], s["q"][k], s["v"][k], tau, s["f_measured"][k]))
+        if ack_at is not None and acked is None and s["t"][k] >= ack_at:
+            obs.acknowledge()
+            acked = (k, obs.alarm, obs.detection_time, obs.w, obs.state.isolated.copy())
+    return out, acked
+
+
 def test_acknowledge_clears_the_alarm_and_keeps_the_estimate():
     cfg = load_config(IDEAL, ["simulation.horizon=0.8", "fault.onset=0.3"])
     r = fdi.simulate(cfg, "fault", ideal=True)
-    s = r.series
     obs = fdi.FaultObserver(cfg.robot.build(), cfg.observer)
-    for k in range(len(s["t"])):
-        est = obs.update(
-            s["t"][k], s["q"][k], s["v"][k], s["tau"][k - 1] if k else None, s["f_measured"][k]
-        )
-    assert est.alarm and np.linalg.norm(est.w) > 10.0
-    w = obs.w
-    obs.acknowledge()
-    assert not obs.alarm and obs.detection_time is None
-    np.testing.assert_array_equal(obs.w, w)
-    assert not obs.state.isolated.any()
+    est, (_, alarm, det, w, isolated) = _feed(obs, r.series, ack_at=0.8)
+    assert est[-1].alarm and np.linalg.norm(est[-1].w) > 10.0
+    assert not alarm and det is None and not isolated.any()
+    np.testing.assert_array_equal(w, est[-1].w)
+
+
+@pytest.mark.parametrize("ack_at", [0.35, 0.6, 1.0])
+def test_acknowledge_detects_a_fault_still_present_again(ack_at):
+    """The shipped paper run (gate: detection), acknowledged at several times after the
+    alarm: the bias still present is detected again on the next sample (persistence 1),
+    and the estimate goes on as if nothing had been acknowledged (before, the closed gate
+    froze it and the alarm never came back)."""
+    cfg = load_config(CONFIGS / "reyes_kelly.yaml", ["simulation.horizon=1.2", "fault.onset=0.3"])
+    assert cfg.observer.gate == "detection" and cfg.observer.alarm.persistence == 1
+    s = fdi.simulate(cfg, "fault").series
+    robot = cfg.robot.build()
+    plain, _ = _feed(fdi.FaultObserver(robot, cfg.observer), s)
+    assert plain[-1].alarm and 0.3 <= plain[-1].detection_time < 0.31
+    est, (k, alarm, _, _, _) = _feed(fdi.FaultObserver(robot, cfg.observer), s, ack_at)
+    assert est[k].alarm and not alarm  # cleared by the acknowledgement
+    assert est[k + 1].alarm and est[k + 1].detection_time == pytest.approx(s["t"][k + 1], abs=1e-12)
+    assert est[-1].isolated.all()
+    np.testing.assert_allclose(est[-1].w, plain[-1].w, rtol=0.0, atol=1e-9)
+
+
+def test_acknowledge_without_an_alarm_changes_nothing():
+    cfg = load_config(CONFIGS / "reyes_kelly.yaml", ["simulation.horizon=0.5", "fault.onset=0.3"])
+    s = fdi.simulate(cfg, "fault").series
+    robot = cfg.robot.build()
+    plain, _ = _feed(fdi.FaultObserver(robot, cfg.observer), s)
+    early, _ = _feed(fdi.FaultObserver(robot, cfg.observer), s, ack_at=0.1)
+    assert [e.detection_time for e in early][-1] == plain[-1].detection_time
+    np.testing.assert_array_equal(early[-1].w, plain[-1].w)
 
 
 def test_observer_from_the_robot_and_observer_sections_alone(tmp_path):

@@ -47,6 +47,8 @@ __all__ = [
     "declaration_params",
     "declaration_report",
     "declaration_step",
+    "declare_alone",
+    "exceeded_count",
     "exceeded_message",
     "excuse_jump",
     "new_declaration_state",
@@ -226,6 +228,32 @@ def count_jump(S: DeclarationState) -> None:
         for k in range(S.rate_max.shape[0]):
             S.rate_max[k] = max(S.rate_max[k], S.jump_rate[k])
         S.scal[PENDING] = 0.0
+
+
+@kernel
+def declare_alone(
+    P: DeclarationParams,
+    S: DeclarationState,
+    t: float,
+    h: float,
+    f: np.ndarray,
+    v: np.ndarray,
+    acc: np.ndarray,
+    event: bool,
+    restart: bool,
+) -> None:
+    """``declaration_step`` for an observer that judges no jump of the reading (the PI
+    observer alone): each jump counts at once. One compiled call per sample."""
+    declaration_step(P, S, t, h, f, v, acc, event, restart)
+    count_jump(S)
+
+
+def exceeded_count(S: DeclarationState) -> float:
+    """The samples committed against the declarations so far (a jump waiting for its
+    verdict not yet): a caller warns (``new_warnings``) only when it changed, not on every
+    sample."""
+    sc = S.scal
+    return float(sc[RATE_N] - sc[PENDING] + sc[NOISE_N] + sc[VEL_N])
 
 
 @kernel

@@ -25,7 +25,7 @@ from ..core.jit import entry_point
 from ..model import rigid_body
 from ..model.robot import Robot, Terms
 from ..model.spec import load_sections
-from .declarations import declaration_report, new_warnings
+from .declarations import declaration_report, exceeded_count, new_warnings
 from .discrimination import SENSOR_FAULT
 from .momentum_kernel import momentum_step
 from .momentum_params import (
@@ -161,15 +161,16 @@ class ContactObserver:
         self._valid, self._gap = True, False
         self._invalid_run, self._sensor_ok = 0, True
         self._warned: set[str] = set()
+        self._exceeded = 0.0
 
     def acknowledge(self) -> None:
-        """The cause was dealt with (the sensor re-zeroed or replaced, the contact ended):
-        forget the evidence and the diagnosis, clear the alarm and the sensor-health flag.
-        The filters restart on the next sample; the declarations' record is kept."""
-        declarations = self.state.declarations
-        self.state = new_momentum_state(self.n, self.m, len(self.params.links))._replace(
-            declarations=declarations
-        )
+        """Clear the alarm and the sensor-health flag: the alarm latches again when the
+        ratio next crosses 1, so a cause still present is flagged again. The evidence and
+        the diagnosis are kept, since they follow the data (a sensor fault still present
+        stays one, and stays accommodated); ``reset`` forgets them, for a sensor re-zeroed
+        or replaced."""
+        sc = self.state.scal
+        sc[ALARM], sc[ALARM_TIME] = 0.0, math.nan
         self._invalid_run, self._sensor_ok = 0, True
 
     def update(
@@ -213,8 +214,12 @@ class ContactObserver:
         return self.estimate(t)
 
     def _warn(self) -> None:
-        for line in new_warnings(self.params.declarations, self.state.declarations, self._warned):
-            log.warning("fdi: %s", line)
+        exceeded = exceeded_count(self.state.declarations)
+        if exceeded != self._exceeded:  # a breach since the last sample: warn once
+            self._exceeded = exceeded
+            d = self.state.declarations
+            for line in new_warnings(self.params.declarations, d, self._warned):
+                log.warning("fdi: %s", line)
 
     def declarations(self) -> dict[str, Any]:
         """Each declaration against the data so far (``declaration_report``)."""

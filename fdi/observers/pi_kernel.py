@@ -27,6 +27,7 @@ from ..core.linalg import matmul, norm2, solve
 from ..model.rigid_body import RigidBody, RigidBodyWork, Terms, difference, terms
 from .pi_discrete import discrete_coefficients, sampled_bound
 from .pi_params import (
+    ACKED,
     ADAPTING,
     ALARM,
     DEAD_ZONE,
@@ -203,13 +204,23 @@ def observer_step(
         r = norm2(e)
         thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, e, r)
         thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, S.direct, e, r)
+        acked = S.scal[ACKED] != 0.0
         if S.scal[ALARM] == 0.0 and t >= P.detection_start:
-            S.scal[OVER] = S.scal[OVER] + 1.0 if r > thr_det else 0.0
+            # after an acknowledgement the residual sees only the part of a fault that w
+            # does not explain: an estimate beyond the isolation level is a fault still
+            # present, and detected again as one (docs/paper.md, the alarm policy)
+            over = r > thr_det
+            if acked:
+                for k in range(m):
+                    if abs(S.w[k]) > P.isolation:
+                        over = True
+            S.scal[OVER] = S.scal[OVER] + 1.0 if over else 0.0
             if S.scal[OVER] >= P.persistence:
                 S.scal[ALARM] = 1.0
                 S.scal[DET_TIME] = t
-        # dead zone (18) and the optional gate on detection (Section 4.3)
-        if may_adapt and r > thr_dz and (not P.gated or S.scal[ALARM] != 0.0):
+        # dead zone (18) and the optional gate on detection (Section 4.3), which stays open
+        # once an alarm was acknowledged: the estimate keeps following the fault
+        if may_adapt and r > thr_dz and (not P.gated or S.scal[ALARM] != 0.0 or acked):
             _adapt(P, S)
             adapting = True
         if S.scal[ALARM] != 0.0:

@@ -30,16 +30,17 @@ from ..model.robot import Robot, Terms
 from ..model.spec import load_sections
 from .declarations import (
     DEFAULT_MARGIN,
-    count_jump,
     declaration_params,
     declaration_report,
-    declaration_step,
+    declare_alone,
+    exceeded_count,
     new_declaration_state,
     new_warnings,
 )
 from .pi_config import observer_alone
 from .pi_kernel import NOT_FINITE, NOT_PD, observer_step, stream_step
 from .pi_params import (
+    ACKED,
     ADAPTING,
     ALARM,
     DEAD_ZONE,
@@ -140,6 +141,7 @@ class FaultObserver:
     def _new_declarations(self) -> None:
         self.declaration_state = new_declaration_state(self.n, self.m)
         self._warned: set[str] = set()
+        self._exceeded = 0.0
 
     def _new_intake(self, intake: SampleIntake) -> None:
         # the sample is copied into these, so the compiled step always sees one array type
@@ -153,7 +155,7 @@ class FaultObserver:
             self._work = rigid_body.new_work(self._rb)
             self._terms = rigid_body.new_terms(self.n, self.m)
             self._step = entry_point(stream_step, *self._step_args(0.0, 0.0, False))
-        self._declare = entry_point(declaration_step, *self._declare_args(0.0, 0.0, False))
+        self._declare = entry_point(declare_alone, *self._declare_args(0.0, 0.0, False))
 
     def _declare_args(self, t: float, dt: float, first: bool) -> tuple[object, ...]:
         s = self.state
@@ -221,8 +223,15 @@ class FaultObserver:
 
     def acknowledge(self) -> None:
         """Clear the alarm, the isolation flags and the sensor-health flag, keeping the
-        estimate w: the detector re-arms, and a fault still present is detected again."""
+        estimate w: the detector re-arms, and a fault still present is detected again.
+
+        Once acknowledged, the estimate keeps adapting with the gate open, and an estimate
+        beyond ``isolation`` is itself a detection (``persistence`` samples in a row): the
+        residual no longer sees the part of the fault that w explains. A sensor re-zeroed
+        or replaced is a ``reset``."""
         s = self.state.scal
+        if s[ALARM] != 0.0:  # acknowledging no alarm changes nothing
+            s[ACKED] = 1.0
         s[ALARM], s[OVER], s[DET_TIME] = 0.0, 0.0, math.nan
         self.state.isolated[:] = 0.0
         self._invalid_run = 0
@@ -342,11 +351,14 @@ class FaultObserver:
             return False
         self._invalid_run = 0
         if self.check_declarations:
-            self._declare(*self._declare_args(t, dt, not have_input))
             # alone, no observer judges a jump of the reading: each counts at once
-            count_jump(self.declaration_state)
-            for line in new_warnings(self.declaration_params, self.declaration_state, self._warned):
-                log.warning("fdi: %s", line)
+            self._declare(*self._declare_args(t, dt, not have_input))
+            exceeded = exceeded_count(self.declaration_state)
+            if exceeded != self._exceeded:  # a breach since the last sample: warn once
+                self._exceeded = exceeded
+                d = self.declaration_state
+                for line in new_warnings(self.declaration_params, d, self._warned):
+                    log.warning("fdi: %s", line)
         self._t_prev = t
         self._has_prev = True
         return True

@@ -18,6 +18,7 @@ if TYPE_CHECKING:
     from .thresholds import Threshold
 
 __all__ = [
+    "ACKED",
     "ADAPTING",
     "ALARM",
     "DEAD_ZONE",
@@ -129,7 +130,9 @@ class ObserverConfig:
 
 
 # scalars of ObserverState.scal
-HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN = range(8)
+# ACKED: an alarm was acknowledged since the last reset; from then on the estimate adapts
+# with the gate open and is itself evidence of a fault still present (``acknowledge``)
+HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN, ACKED = range(9)
 # rows of ObserverState.coef, each (2n,): the discrete coefficients at the period dt
 PHI, PSI, INT_D, RAMP_L, RAMP_K = range(5)
 # entries of ObserverState.out
@@ -178,7 +181,8 @@ class ObserverState(NamedTuple):
     fric_prev: np.ndarray  # (n,)
     acc_prev: np.ndarray  # (n,) the model acceleration over the previous period
     coef: np.ndarray  # (5, 2n) PHI, PSI, INT_D, RAMP_L, RAMP_K at the period DT_COEF
-    scal: np.ndarray  # (8,) HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN
+    scal: np.ndarray  # (9,) HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN,
+    # ACKED
     out: np.ndarray  # (4,) RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING of the last step
     u: np.ndarray  # (n,) scratch from here on
     acc: np.ndarray  # (n,)
@@ -242,7 +246,7 @@ def new_observer_state(n: int, m: int) -> ObserverState:
         fric_prev=z(n),
         acc_prev=z(n),
         coef=z((5, 2 * n)),
-        scal=z(8),
+        scal=z(9),
         out=z(4),
         u=z(n),
         acc=z(n),

@@ -29,6 +29,8 @@ from .pi_params import StreamPolicy
 
 __all__ = ["MAX_SPEED", "MAX_TORQUE", "SampleIntake", "SampleLimits", "plausible", "sample_limits"]
 
+_F64 = np.dtype(np.float64)
+
 MAX_SPEED = 1.0e3  # [rad/s, m/s] where the URDF gives no velocity limit
 MAX_TORQUE = 1.0e6  # [N m, N] where the URDF gives no effort limit
 MAX_COORDINATE = 1.0e3  # [rad, m] a joint with no position limits
@@ -112,8 +114,9 @@ class SampleIntake:
     ``q``, ``v``, ``tau`` and ``f``.
     """
 
-    def __init__(self, nq: int, n: int, m: int) -> None:
+    def __init__(self, nq: int, n: int, m: int, force: str = "f") -> None:
         self.q, self.v, self.tau, self.f = np.zeros(nq), np.zeros(n), np.zeros(n), np.zeros(m)
+        self._force = force  # the force argument's name, in errors
         self.t_seen = math.nan  # the last sample's time, valid or not [s]
 
     def forget(self) -> None:
@@ -128,8 +131,23 @@ class SampleIntake:
             raise FdiError(f"update: {name} has dtype {a.dtype}, expected real numbers")
         buf[...] = a
 
-    def take(self, t: Any, q: object, v: object, tau: object | None, f: object) -> float:
-        """Check and copy one sample; its time [s] as a float."""
+    def own(self, name: str, x: object, buf: np.ndarray) -> np.ndarray:
+        """x itself when it is already of the one array type the kernels take (float64,
+        C-contiguous, buf's shape: the kernel only reads it), else checked and copied
+        into buf: the copy costs more than the maths of a small arm's sample."""
+        if (
+            type(x) is np.ndarray
+            and x.dtype is _F64
+            and x.shape == buf.shape
+            and x.flags.c_contiguous
+        ):
+            return x
+        self._copy(name, x, buf)
+        return buf
+
+    def check_time(self, t: Any) -> float:
+        """The time of the next sample [s], refused unless a finite number after the last
+        one's; ``t_seen`` becomes it."""
         try:
             time = float(t)
         except (TypeError, ValueError):
@@ -141,9 +159,14 @@ class SampleIntake:
                 f"update: t = {time!r} s is not after the previous sample's "
                 f"{self.t_seen!r} s; timestamps must increase"
             )
+        return time
+
+    def take(self, t: Any, q: object, v: object, tau: object | None, f: object) -> float:
+        """Check and copy one sample; its time [s] as a float."""
+        time = self.check_time(t)
         self._copy("q", q, self.q)
         self._copy("v", v, self.v)
-        self._copy("f", f, self.f)
+        self._copy(self._force, f, self.f)
         if tau is not None:
             self._copy("tau", tau, self.tau)
         self.t_seen = time
