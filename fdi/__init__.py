@@ -38,6 +38,7 @@ if TYPE_CHECKING:
     from .logs.files import from_series, read_log, write_log
     from .logs.rosbag import write_bag
     from .logs.schema import LogConfig, LogData, total_torque
+    from .logs.setup_check import check_setup
     from .model.robot import Robot, Terms
     from .model.sensor import SensorConfig, SensorModel
     from .model.spec import RobotSpec, load_robot
@@ -110,6 +111,7 @@ _EXPORTS: dict[str, str] = {
     "Summary": "sim.metrics",
     "Terms": "model.robot",
     "campaign": "campaign.runner",
+    "check_setup": "logs.setup_check",
     "design_gamma": "observers.gains",
     "design_lambda": "observers.gains",
     "design_null_space": "control.null_space",
@@ -180,6 +182,7 @@ __all__ = [
     "Terms",
     "__version__",
     "campaign",
+    "check_setup",
     "design_gamma",
     "design_lambda",
     "design_null_space",

@@ -38,6 +38,12 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a config key with a YAML value",
     )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="only check the setup against the joints (sign, frame, tool, tare, torque "
+        "convention, velocity units) and print it; exit 2 when a mistake is likely",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--version", action="version", version=f"fdi {__version__}")
@@ -48,10 +54,45 @@ def _columns(names: list[str]) -> list[str]:
     return column_names([], [], names, declared=DIAGNOSIS_SERIES)
 
 
+def _setup_lines(block: dict[str, Any] | None) -> None:
+    """One line for a setup the data contradict, one for a frame the log names otherwise."""
+    if block is None:
+        return
+    fid = block.get("frame_id")
+    if fid is not None and not fid["agrees"]:
+        log.warning(
+            "fdi-diagnose: the log's wrench frame_id is %s, the config's sensor.frame %r",
+            ", ".join(fid["log"]),
+            fid["sensor.frame"],
+        )
+    if not block["ok"]:
+        log.warning("fdi-diagnose: setup: %s", block["message"])
+
+
+def _check(args: argparse.Namespace, setup: DiagnosisSetup) -> int:
+    """The diagnosis in memory, for its first alarm (the samples after it are not the
+    setup's evidence), and its setup block printed; nothing written."""
+    robot = setup.robot
+    data = read_log(args.log, robot, SensorModel(robot, setup.sensor).columns, setup.log)
+    d = diagnose(
+        data, robot, setup.observer, setup.sensor, momentum=setup.momentum,
+        torque=setup.log.torque,
+    )  # fmt: skip
+    block = d.summary["setup"]
+    if block is None:  # interrupted
+        raise KeyboardInterrupt
+    _setup_lines(block)
+    if block["ok"]:
+        print(f"{data.source}: setup: {block['message']} ({block['samples']} slow samples)")
+    return 0 if block["ok"] else 2
+
+
 def run(args: argparse.Namespace) -> int:
     stem = Path(args.log).name.split(".")[0]
     out = Path(args.out or Path("runs") / f"diagnosis_{stem}")
     setup = load_diagnosis_config(args.config, args.set)
+    if args.check:
+        return _check(args, setup)
     inputs = [Path(args.log), Path(args.config), *(setup.spec.files if setup.spec else ())]
     with RunFolder(out, inputs=inputs) as folder:  # checked and locked before the log is read
         return _diagnose_into(args, setup, folder)
@@ -83,6 +124,7 @@ def _diagnose_into(args: argparse.Namespace, setup: DiagnosisSetup, folder: RunF
             progress=progress,
             axis_names=names,
             momentum=setup.momentum,
+            torque=setup.log.torque,
         )
     finally:
         if bar is not None:
@@ -111,6 +153,7 @@ def _diagnose_into(args: argparse.Namespace, setup: DiagnosisSetup, folder: RunF
         f"{s['invalid_samples']}, gaps {s['gaps']}, sensor ok: {health}; diagnosis: "
         f"{s['diagnosis']}" + (f" ({s['contact_link']})" if s["contact_link"] else "")
     )
+    _setup_lines(s.get("setup"))
     if not d.completed:
         folder.publish()
         log.warning(

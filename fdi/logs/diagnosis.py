@@ -25,6 +25,7 @@ from ..observers.momentum_params import DIAGNOSES, MomentumConfig, paper_outcome
 from ..observers.pi_observer import FaultObserver
 from ..observers.pi_params import ObserverConfig
 from .schema import LogData
+from .setup_check import check_setup
 
 __all__ = ["DIAGNOSIS_SERIES", "Diagnosis", "diagnose"]
 
@@ -79,6 +80,7 @@ def diagnose(
     progress: Callable[[int], None] | None = None,
     axis_names: list[str] | None = None,
     momentum: MomentumConfig | None = None,
+    torque: str = "total",
 ) -> Diagnosis:
     """Run the observer over ``log``; ``observer`` a config, or an observer to continue.
 
@@ -86,7 +88,9 @@ def diagnose(
     the run and returns what was done, with ``completed`` False. momentum: a momentum
     observer's config, run before it on each sample to tell a sensor fault from a contact
     (docs/contact.md): the estimate learns only from a sample it explains as a sensor
-    fault (``ContactEstimate.may_adapt``).
+    fault (``ContactEstimate.may_adapt``). The summary's ``setup`` block is
+    ``fdi.logs.setup_check.check_setup`` over the samples before the first alarm (torque:
+    the log's declared convention, whose alternative it tries).
     """
     obs = observer if isinstance(observer, FaultObserver) else FaultObserver(robot, observer)
     period = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 1.0e-3
@@ -132,6 +136,21 @@ def diagnose(
     else:  # the paper's: every alarm is a sensor fault
         summary |= paper_outcome(obs.detection_time if obs.alarm else None).summary_fields()
         summary["declarations"] = obs.declarations()
+    alarms = [x for x in (obs.detection_time, summary.get("diagnosis_time")) if x is not None]
+    if done:
+        head = log._replace(
+            t=log.t[:done], q=log.q[:done], v=log.v[:done], tau=log.tau[:done],
+            wrench=log.wrench[:done],
+        )  # fmt: skip
+        try:
+            first = min(alarms, default=None)
+            sensor_cfg = sensor or SensorConfig()
+            summary["setup"] = check_setup(
+                robot, obs.cfg, sensor_cfg, head, momentum, torque, first
+            )
+        except KeyboardInterrupt:  # the diagnosis is kept without it
+            summary["setup"], completed = None, False
+            summary["completed"] = False
     return Diagnosis(series, summary, completed)
 
 

@@ -131,7 +131,8 @@ def read_bag(path: Path, robot: Robot, wrench_columns: tuple[str, ...], cfg: Log
     for prefix, a in (("q", pos), ("v", vel), ("tau", eff)):
         table.update({f"{prefix}_{j}": a[:, i] for i, j in enumerate(joints)})
     table.update({c: wrench[:, WRENCH.index(c)] for c in wrench_columns})
-    return from_table(table, robot, wrench_columns, cfg, str(path))
+    data = from_table(table, robot, wrench_columns, cfg, str(path))
+    return data._replace(frames=tuple(sorted(frames)))
 
 
 def write_bag(

@@ -66,7 +66,8 @@ class LogConfig:
 class LogData(NamedTuple):
     """A log on the arm's coordinates. t (N,) [s]; q (N, nq) Pinocchio configurations;
     v (N, n); tau (N, n) the torque applied over the period starting at each row (total);
-    wrench (N, k) the sensor readings, columns named by ``columns``."""
+    wrench (N, k) the sensor readings, columns named by ``columns``; frames: the frames
+    the log names for its readings (a bag's ``header.frame_id``; none in a file)."""
 
     t: np.ndarray
     q: np.ndarray
@@ -75,6 +76,7 @@ class LogData(NamedTuple):
     wrench: np.ndarray
     columns: tuple[str, ...]
     source: str
+    frames: tuple[str, ...] = ()
 
 
 def joint_names(robot: Robot) -> list[str]:

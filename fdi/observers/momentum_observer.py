@@ -111,6 +111,7 @@ class ContactObserver:
         self.policy = policy if policy is not None else StreamPolicy()
         self._limits = sample_limits(robot, self.policy)
         self._in = SampleIntake(robot.nq, self.n, self.m)
+        self.warn = True  # a broken declaration warns in one line (False: only reported)
         self.reset()
         # the compiled terms and step, bound to this instance's buffers (one per thread)
         self._rb = robot.compiled
@@ -214,6 +215,8 @@ class ContactObserver:
         return self.estimate(t)
 
     def _warn(self) -> None:
+        if not self.warn:
+            return
         exceeded = exceeded_count(self.state.declarations)
         if exceeded != self._exceeded:  # a breach since the last sample: warn once
             self._exceeded = exceeded
