@@ -283,3 +283,40 @@ def test_an_alarm_on_the_first_judged_sample_leaves_no_healthy_ratio():
     )
     assert d.summary["detection_time"] == pytest.approx(1e-3, abs=1e-12)
     assert d.summary["residual_ratio_max_before_alarm"] is None
+
+
+def test_the_nominal_clock_takes_back_what_the_stamps_jitter_took(run, tmp_path):
+    """Stamps jittered by +-50 us (seed 0): read on the nominal clock (the default), the
+    log is the simulator's again, bit for bit; on the stamps, the same samples give another
+    residual. The jitter is reported either way."""
+    cfg, robot, log, result = run
+    rng = np.random.default_rng(0)
+    t = log.t + rng.uniform(-50e-6, 50e-6, len(log.t))
+    t[0] = log.t[0]
+    path = write_log(tmp_path / "jitter.csv", robot, log._replace(t=t))
+    nominal = read_log(path, robot, COLUMNS, LogConfig())
+    assert np.array_equal(nominal.t, log.t)
+    assert 25e-6 < nominal.jitter[0] < 35e-6 and 49e-6 < nominal.jitter[1] <= 50e-6
+    _same_as_simulator(fdi.diagnose(nominal, robot, cfg.observer, momentum=cfg.momentum), result)
+    stamps = read_log(path, robot, COLUMNS, LogConfig(clock="stamps"))
+    assert np.array_equal(stamps.t, t) and stamps.jitter == nominal.jitter
+    d = fdi.diagnose(stamps, robot, cfg.observer, momentum=cfg.momentum)
+    assert not np.array_equal(d.series["residual"], result.series["residual"])
+
+
+def test_the_nominal_clock_keeps_a_gap_and_refuses_two_samples_in_one_tick(run, tmp_path):
+    _, robot, log, _ = run
+    keep = np.ones(len(log.t), dtype=bool)
+    keep[100] = False  # a dropped sample: two periods between rows 99 and 100
+    dropped = log._replace(**{k: getattr(log, k)[keep] for k in ("t", "q", "v", "tau", "wrench")})
+    back = read_log(write_log(tmp_path / "gap.csv", robot, dropped), robot, COLUMNS, LogConfig())
+    assert back.t[100] - back.t[99] == pytest.approx(2e-3, abs=1e-15)
+    # row 51 stamped 0.4 ms after row 50: it rounds to row 50's tick
+    t = np.where(np.arange(len(log.t)) == 51, 0.0504, log.t)
+    bad = write_log(tmp_path / "bad.csv", robot, log._replace(t=t))
+    with pytest.raises(fdi.LogError) as err:
+        read_log(bad, robot, COLUMNS, LogConfig(period=1e-3))
+    assert str(err.value) == (
+        f"{bad}: log.clock: nominal: rows 50 and 51 (t = 0.05, 0.0504 s) fall on one tick of "
+        "the 0.001 s period; expected one sample per period (log.period) or log.clock: stamps"
+    )

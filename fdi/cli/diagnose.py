@@ -133,6 +133,7 @@ def _diagnose_into(args: argparse.Namespace, setup: DiagnosisSetup, folder: RunF
         "config": str(args.config),
         "robot": robot.describe(),
         "sensor_frame": setup.sensor.frame,
+        "clock": {"kind": setup.log.clock, "period": setup.log.period},
         "fdi_version": __version__,
         "overrides": list(args.set),
         **d.summary,

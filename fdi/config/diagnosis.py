@@ -18,7 +18,7 @@ from ..model.robot import Robot
 from ..model.sensor import SensorConfig, SensorModel
 from ..model.spec import RobotSpec
 from ..observers.momentum_params import MomentumConfig, parse_momentum
-from ..observers.pi_config import observer_alone
+from ..observers.pi_config import observer_alone, observer_period
 from ..observers.pi_params import ObserverConfig
 
 __all__ = ["DiagnosisSetup", "load_diagnosis_config", "load_observer_config"]
@@ -62,6 +62,16 @@ def load_observer_config(
     return setup.robot, setup.observer
 
 
+def _declared_period(top: Section) -> float | None:
+    """The observer's declared period [s] (``observer.period``, else ``simulation.dt``), or
+    None when the config declares none: a log's nominal clock then takes the stamps'
+    median period."""
+    obs = top.raw("observer") or {}
+    if "period" in obs or "dt" in (top.data.get("simulation") or {}):
+        return observer_period(top)
+    return None
+
+
 def load_diagnosis_config(
     path: str | os.PathLike[str], overrides: Sequence[str] = ()
 ) -> DiagnosisSetup:
@@ -86,7 +96,7 @@ def load_diagnosis_config(
         SensorModel(robot, sensor)
     except FdiError as exc:
         raise ConfigError(str(exc)) from None
-    log = LogConfig.parse(top.section("log", required=False))
+    log = LogConfig.parse(top.section("log", required=False), _declared_period(top))
     u = observer.uncertainty
     momentum = parse_momentum(
         top.section("momentum_observer", required=False),

@@ -154,6 +154,10 @@ def diagnose(
     return Diagnosis(series, summary, completed)
 
 
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
 def _summary(
     obs: FaultObserver,
     s: dict[str, np.ndarray],
@@ -182,6 +186,10 @@ def _summary(
         "completed": completed,
         "duration": float(t[-1] - t[0]) if len(t) else 0.0,
         "period_median": float(np.median(period)) if len(period) else None,
+        # the stamps about the period's ticks (LogConfig.clock): NaN for a log not read
+        # from a file or a bag
+        "stamp_jitter_rms": _finite_or_none(log.jitter[0]),
+        "stamp_jitter_max": _finite_or_none(log.jitter[1]),
         "period_max": float(period.max()) if len(period) else None,
         "detected": obs.alarm,
         "detection_time": obs.detection_time,

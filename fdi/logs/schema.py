@@ -7,6 +7,7 @@ of the sensor (``fdi.model.sensor``). ``fdi.logs`` reads and writes files, ``fdi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
     from ..core.schema import Section
 
 __all__ = [
+    "CLOCKS",
     "TORQUE",
     "LogConfig",
     "LogData",
@@ -31,6 +33,7 @@ __all__ = [
 ]
 
 TORQUE = ("total", "without_gravity")
+CLOCKS = ("nominal", "stamps")
 TIME_UNITS = {"s": 1.0, "ms": 1.0e-3, "us": 1.0e-6, "ns": 1.0e-9}  # [s] per unit of t
 MAX_MEDIAN_PERIOD = 1.0  # [s]: a control log's samples are milliseconds apart, not seconds
 
@@ -42,22 +45,31 @@ class LogConfig:
     libfranka does; g(q) is added back); joint_states, wrench: the ROS 2 topics of a bag;
     max_skew: the largest distance [s] between a joint-state stamp and the wrench taken for
     it (a sample without one is invalid); time_unit: the unit of a file's ``t`` column (s,
-    ms, us or ns)."""
+    ms, us or ns); clock: 'nominal' (each sample at the declared period's tick nearest its
+    stamp, the stamps only ordering the samples and showing gaps: a real-time loop's
+    stamps carry the transport's jitter, not its period) or 'stamps' (the stamps as the
+    sample times); period [s]: the declared period (None: ``observer.period``, else the
+    stamps' median period)."""
 
     torque: str = "total"
     joint_states: str = "/joint_states"
     wrench: str = "/wrench"
     max_skew: float = 5.0e-4
     time_unit: str = "s"
+    clock: str = "nominal"
+    period: float | None = None
 
     @classmethod
-    def parse(cls, sec: Section) -> LogConfig:
+    def parse(cls, sec: Section, period: float | None = None) -> LogConfig:
+        """The ``log`` section; period: the observer's, where the section declares none."""
         cfg = cls(
             torque=sec.choice("torque", TORQUE, "total"),
             joint_states=sec.string("joint_states", cls.joint_states),
             wrench=sec.string("wrench", cls.wrench),
             max_skew=sec.number("max_skew", cls.max_skew, positive=True),
             time_unit=sec.choice("time_unit", tuple(TIME_UNITS), "s"),
+            clock=sec.choice("clock", CLOCKS, "nominal"),
+            period=sec.number("period", period, positive=True) if sec.has("period") else period,
         )
         sec.done()
         return cfg
@@ -67,7 +79,8 @@ class LogData(NamedTuple):
     """A log on the arm's coordinates. t (N,) [s]; q (N, nq) Pinocchio configurations;
     v (N, n); tau (N, n) the torque applied over the period starting at each row (total);
     wrench (N, k) the sensor readings, columns named by ``columns``; frames: the frames
-    the log names for its readings (a bag's ``header.frame_id``; none in a file)."""
+    the log names for its readings (a bag's ``header.frame_id``; none in a file); jitter:
+    how far the stamps were from the period's ticks (``LogConfig.clock``)."""
 
     t: np.ndarray
     q: np.ndarray
@@ -77,6 +90,7 @@ class LogData(NamedTuple):
     columns: tuple[str, ...]
     source: str
     frames: tuple[str, ...] = ()
+    jitter: tuple[float, float] = (math.nan, math.nan)  # the stamps off the ticks: rms, max [s]
 
 
 def joint_names(robot: Robot) -> list[str]:
@@ -163,6 +177,7 @@ def from_table(
             "control log's (milliseconds); if the times are in ms, us or ns, say so with "
             "log.time_unit"
         )
+    t, jitter = _clock(t, period, cfg, source)
     for name in wanted[1:]:
         if np.isnan(_numbers(table, name, source)).all():
             raise LogError(f"{source}: column {name} holds no number (every sample is missing)")
@@ -175,7 +190,43 @@ def from_table(
     if cfg.torque == "without_gravity":
         tau = total_torque(robot, q, tau)
     wrench = np.stack([_numbers(table, c, source) for c in wrench_columns], axis=1)
-    return LogData(t, q, v, tau, wrench, wrench_columns, source)
+    return LogData(t, q, v, tau, wrench, wrench_columns, source, jitter=jitter)
+
+
+def _clock(
+    t: np.ndarray, median: float, cfg: LogConfig, source: str
+) -> tuple[np.ndarray, tuple[float, float]]:
+    """The sample times of ``cfg.clock``, and the stamps' jitter about the ticks of the
+    declared period (rms, max) [s]. A tick is t0 + n / rate, as the simulator's clock
+    (``fdi.core.clock``), so a simulated log's stamps are their own ticks, bit for bit."""
+    period = cfg.period
+    if period is None:
+        # the mean period over the whole log, each gap counted in periods: jitter moves
+        # the median, but not the span by more than the jitter
+        ticks = float(np.sum(np.maximum(1.0, np.rint(np.diff(t) / median))))
+        period = float(t[-1] - t[0]) / ticks
+    # a period near a whole number of hertz is that rate: a declared one within rounding,
+    # one from the stamps within 0.01 %
+    tol = 1e-9 if cfg.period is not None else 1e-4
+    hz = round(1.0 / period)
+    rate = float(hz) if hz > 0 and abs(1.0 / hz - period) <= tol * period else 0.0
+    if rate:
+        period = 1.0 / rate
+    n = np.rint((t - t[0]) / period)
+    ticks = t[0] + (n / rate if rate > 0 else n * period)
+    off = t - ticks
+    jitter = (float(np.sqrt(np.mean(off * off))), float(np.max(np.abs(off))))
+    if cfg.clock == "stamps":
+        return t, jitter
+    same = np.flatnonzero(np.diff(n) <= 0)
+    if len(same):
+        i = int(same[0]) + 1
+        raise LogError(
+            f"{source}: log.clock: nominal: rows {i - 1} and {i} (t = {float(t[i - 1])!r}, "
+            f"{float(t[i])!r} s) fall on one tick of the {period:g} s period; expected one "
+            "sample per period (log.period) or log.clock: stamps"
+        )
+    return ticks, jitter
 
 
 def to_table(robot: Robot, log: LogData) -> dict[str, np.ndarray]:

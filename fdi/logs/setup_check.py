@@ -229,7 +229,8 @@ def check_setup(
     log = _head(log, int(np.searchsorted(log.t, end)))
     r = _residuals(robot, observer, momentum, log, log.tau)
     slow = np.all(np.abs(log.v) < SLOW, axis=1) & np.all(np.isfinite(r), axis=1)
-    slow &= np.all(np.isfinite(log.wrench), axis=1)
+    # a reading the observers would skip as implausible is no evidence either
+    slow &= np.all(np.abs(log.wrench) <= observer.stream.max_force, axis=1)
     # the first five time constants: the filter starts from zero
     period = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 1.0e-3
     slow[: max(1, round(5.0 / (momentum.gain * period)))] = False
