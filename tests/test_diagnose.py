@@ -242,6 +242,35 @@ def test_the_shipped_example_log_is_diagnosed_as_documented(tmp_path):
     assert s["residual_ratio_max_before_alarm"] < 0.25
     for name in ("residual.png", "estimate.png", "alarm.png"):
         assert (out / name).stat().st_size > 10_000
+    assert s["setup"]["ok"] and s["clock"] == {"kind": "nominal", "period": 0.001}
+    _viewer_bag_holds_the_series(out, s)
+
+
+def _viewer_bag_holds_the_series(out, s) -> None:
+    """diagnosis_bag/, read by rosbags' own reader: every documented topic, one message
+    per sample on the log's stamps, the last estimate and diagnosis the summary's."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from fdi.logs.diagnosis_bag import TOPICS
+
+    series = np.load(out / "diagnosis.npz")
+    with AnyReader(
+        [out / "diagnosis_bag"], default_typestore=get_typestore(Stores.ROS2_HUMBLE)
+    ) as r:
+        assert {c.topic: c.msgtype for c in r.connections} == TOPICS
+        assert {c.topic: c.msgcount for c in r.connections} == dict.fromkeys(TOPICS, s["samples"])
+        last, stamps = {}, []
+        for conn, ns, raw in r.messages():
+            last[conn.topic] = r.deserialize(raw, conn.msgtype)
+            if conn.topic == "/fdi/residual":
+                stamps.append(ns)
+    # the log's stamps, here on the millisecond ticks (0.5 % of the rows dropped)
+    assert np.array_equal(np.array(stamps), np.rint(series["t"] * 1e9).astype(np.int64))
+    f = last["/fdi/estimate"].wrench.force
+    assert_close([f.x, f.y, f.z], s["fault_estimate_final"], rtol=0.0, atol=1e-12)
+    assert last["/fdi/diagnosis"].data == s["diagnosis_final"]
+    assert last["/fdi/alarm"].data is True
 
 
 def test_fdi_sim_writes_its_log(tmp_path):

@@ -45,6 +45,11 @@ def _parser() -> argparse.ArgumentParser:
         "convention, velocity units) and print it; exit 2 when a mistake is likely",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument(
+        "--no-mcap",
+        action="store_true",
+        help="do not write diagnosis_bag/ (the series as ROS 2 messages in MCAP, for Foxglove)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--version", action="version", version=f"fdi {__version__}")
     return p
@@ -67,6 +72,25 @@ def _setup_lines(block: dict[str, Any] | None) -> None:
         )
     if not block["ok"]:
         log.warning("fdi-diagnose: setup: %s", block["message"])
+
+
+def _viewer_bag(
+    args: argparse.Namespace, folder: RunFolder, robot: Any, series: dict, data: Any
+) -> None:
+    """diagnosis_bag/: the series as ROS 2 messages in MCAP on the log's own stamps, for a
+    viewer beside the user's bag; without rosbags (the logs extra), one line instead."""
+    if args.no_mcap:
+        return
+    try:
+        import rosbags  # noqa: F401
+    except ImportError:
+        log.info("fdi-diagnose: no diagnosis_bag (pip install 'fdi-cobot[logs]' writes one)")
+        return
+    from ..logs.diagnosis_bag import write_diagnosis_bag
+
+    n = len(series["t"])
+    stamps = data.t if data.stamps is None else data.stamps
+    write_diagnosis_bag(folder.path("diagnosis_bag"), robot, series, stamps[:n])
 
 
 def _check(args: argparse.Namespace, setup: DiagnosisSetup) -> int:
@@ -141,6 +165,7 @@ def _diagnose_into(args: argparse.Namespace, setup: DiagnosisSetup, folder: RunF
     with deferred_signals():
         write_npz(folder.path("diagnosis.npz"), d.series)
         write_csv(folder.path("diagnosis.csv"), d.series, _columns(names))
+        _viewer_bag(args, folder, robot, d.series, data)
         summary["files"] = folder.files()
         write_json(folder.path("summary.json"), summary)
     s = d.summary

@@ -91,6 +91,7 @@ class LogData(NamedTuple):
     source: str
     frames: tuple[str, ...] = ()
     jitter: tuple[float, float] = (math.nan, math.nan)  # the stamps off the ticks: rms, max [s]
+    stamps: np.ndarray | None = None  # (N,) [s] the log's own, where t is the ticks
 
 
 def joint_names(robot: Robot) -> list[str]:
@@ -177,6 +178,7 @@ def from_table(
             "control log's (milliseconds); if the times are in ms, us or ns, say so with "
             "log.time_unit"
         )
+    stamps = t
     t, jitter = _clock(t, period, cfg, source)
     for name in wanted[1:]:
         if np.isnan(_numbers(table, name, source)).all():
@@ -190,7 +192,8 @@ def from_table(
     if cfg.torque == "without_gravity":
         tau = total_torque(robot, q, tau)
     wrench = np.stack([_numbers(table, c, source) for c in wrench_columns], axis=1)
-    return LogData(t, q, v, tau, wrench, wrench_columns, source, jitter=jitter)
+    own = None if t is stamps else stamps
+    return LogData(t, q, v, tau, wrench, wrench_columns, source, jitter=jitter, stamps=own)
 
 
 def _clock(
