@@ -13,7 +13,7 @@ Panda: p50, p99, p99.9 and max over --calls calls, and the memory each call allo
 The samples are those of a simulated fault run of each arm (the shipped config, its fault
 at 2 s), replayed with their own timestamps. Run from benchmarks/:
 
-    python latency.py [--calls 100000] [--out ../docs/figures/latency.json]
+    python latency.py [--calls 100000] [--passes 3] [--out ../docs/figures/latency.json]
 """
 
 from __future__ import annotations
@@ -190,6 +190,7 @@ def contenders(robot: fdi.Robot, cfg: fdi.Config, arm: str) -> dict[str, tuple[o
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=100_000)
+    ap.add_argument("--passes", type=int, default=3, help="each contender in turn, this often")
     ap.add_argument("--out", type=Path, default=None, help="write the table as JSON here")
     args = ap.parse_args()
     rows: dict[str, dict[str, float]] = {}
@@ -197,9 +198,9 @@ def main() -> None:
         robot, cfg, log = samples(arm, args.calls)
         raw = raw_readings(robot, HAND, log) if arm == "panda" else log
         makers = contenders(robot, cfg, arm)
-        # in one run, taken in turn twice: the better of the two passes per contender
+        # in one run, taken in turn --passes times: the best pass per contender
         best: dict[str, dict[str, float]] = {}
-        for _ in range(2):
+        for _ in range(args.passes):
             for name, (make, takes_raw) in makers.items():
                 s = stats(timed(make(), raw if takes_raw else log, args.calls))
                 if name not in best or s["p50_us"] < best[name]["p50_us"]:
