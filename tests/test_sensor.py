@@ -14,7 +14,7 @@ from fdi.core.errors import ConfigError, ModelError
 from fdi.core.schema import Section
 from fdi.model.sensor import SensorConfig, SensorModel
 
-from .conftest import CONFIGS, URDF, assert_close
+from .conftest import CONFIGS, ROOT, URDF, assert_close
 
 L = 0.45  # link lengths of the paper's arm [m]
 OFFSET = 0.05  # the sensor sits this far from the end effector, along its +y [m]
@@ -108,3 +108,18 @@ def test_sensor_section_errors():
     robot = fdi.load_robot(CONFIGS / "reyes_kelly.yaml")
     with pytest.raises(ModelError, match=r"^sensor\.frame: no frame 'nope' in the model"):
         SensorModel(robot, SensorConfig(frame="nope", reports="wrench_by_arm"))
+
+
+def test_sensor_model_from_config_reads_the_robot_and_sensor_sections():
+    model = SensorModel.from_config(ROOT / "examples" / "panda_ft.yaml")
+    assert model.cfg.frame == "panda_hand" and model.cfg.reports == "wrench_on_sensor"
+    assert model.columns == ("fx", "fy", "fz", "tx", "ty", "tz")
+    # the hand held still at q: its weight and the tare are all the reading holds
+    q = model.robot.neutral()
+    data = model.robot.model.createData()
+    pin.framesForwardKinematics(model.robot.model, data, q)
+    R = data.oMf[model.robot.model.getFrameId("panda_hand")].rotation
+    hold = -model.cfg.tool_mass * (R.T @ model.robot.model.gravity.linear)
+    moment = np.cross(model.cfg.tool_com, hold)
+    reading = -np.concatenate([hold, moment]) + model.cfg.tare  # wrench_on_sensor
+    assert_close(model.to_task(q, reading), 0.0, rtol=0.0, atol=1e-12)

@@ -20,6 +20,8 @@ expressed in the sensor frame S (a frame of the URDF). Converting it, at configu
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from dataclasses import field
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -215,6 +217,17 @@ class SensorModel:
             self.columns = WRENCH
         self.params = sensor_params(robot, cfg)
         self._data = robot.model.createData()
+
+    @classmethod
+    def from_config(
+        cls, path: str | os.PathLike[str], overrides: Sequence[str] = ()
+    ) -> SensorModel:
+        """From a config file's ``robot`` and ``sensor`` sections (``key.path=value``
+        overrides applied first); no ``sensor`` section is ``frame: task``."""
+        from .spec import load_sections  # the spec imports the robot, as this module does
+
+        s = load_sections(path, overrides)  # YAML only when a file is read
+        return cls(s.robot, SensorConfig.parse(s.top.section("sensor", required=False)))
 
     def to_task(self, q: np.ndarray, reading: np.ndarray) -> np.ndarray:
         """The force f (m,) [N, N m] of the observer from a reading (len(columns),) at q."""
