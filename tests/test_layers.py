@@ -302,3 +302,19 @@ def test_editing_a_kernel_in_a_subpackage_changes_the_cache_key(tmp_path):
     kernel = copy / "observers" / "momentum_kernel.py"
     kernel.write_text(kernel.read_text() + "\n# edited\n")
     assert source_digest(copy) != source_digest(PACKAGE)
+
+
+@pytest.mark.parametrize("command", ["sim", "diagnose", "campaign", "init", "robots"])
+def test_help_loads_neither_pinocchio_nor_numba(command):
+    # --help answers from the parser alone (issue 25: it took 1-2 s loading the layers);
+    # the heavy layers load once a command runs
+    code = (
+        "import sys, contextlib, io\n"
+        f"from fdi.cli.{command} import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['--help']) == 0\n"
+        "names = ('pinocchio', 'numba', 'scipy', 'matplotlib')\n"
+        "heavy = sorted(m for m in names if m in sys.modules)\n"
+        "assert not heavy, heavy\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

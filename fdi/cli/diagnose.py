@@ -7,17 +7,16 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
-from ..config.diagnosis import DiagnosisSetup, load_diagnosis_config
 from ..core.series import column_names
 from ..io.atomic import write_csv, write_json, write_npz
 from ..io.run_folder import RunFolder, deferred_signals
-from ..logs.diagnosis import DIAGNOSIS_SERIES, diagnose
-from ..logs.files import read_log
-from ..model.sensor import SensorModel
 from .console import Parser, console, guarded, log
+
+if TYPE_CHECKING:  # the heavy layers load when a diagnosis starts, not for --help
+    from ..config.diagnosis import DiagnosisSetup
 
 __all__ = ["main"]
 
@@ -56,6 +55,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _columns(names: list[str]) -> list[str]:
+    from ..logs.diagnosis import DIAGNOSIS_SERIES
+
     return column_names([], [], names, declared=DIAGNOSIS_SERIES)
 
 
@@ -96,6 +97,10 @@ def _viewer_bag(
 def _check(args: argparse.Namespace, setup: DiagnosisSetup) -> int:
     """The diagnosis in memory, for its first alarm (the samples after it are not the
     setup's evidence), and its setup block printed; nothing written."""
+    from ..logs.diagnosis import diagnose
+    from ..logs.files import read_log
+    from ..model.sensor import SensorModel
+
     robot = setup.robot
     data = read_log(args.log, robot, SensorModel(robot, setup.sensor).columns, setup.log)
     d = diagnose(
@@ -114,6 +119,8 @@ def _check(args: argparse.Namespace, setup: DiagnosisSetup) -> int:
 def run(args: argparse.Namespace) -> int:
     stem = Path(args.log).name.split(".")[0]
     out = Path(args.out or Path("runs") / f"diagnosis_{stem}")
+    from ..config.diagnosis import load_diagnosis_config  # the heavy layers, once it runs
+
     setup = load_diagnosis_config(args.config, args.set)
     if args.check:
         return _check(args, setup)
@@ -123,6 +130,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _diagnose_into(args: argparse.Namespace, setup: DiagnosisSetup, folder: RunFolder) -> int:
+    from ..logs.diagnosis import diagnose
+    from ..logs.files import read_log
+    from ..model.sensor import SensorModel
+
     robot = setup.robot
     model = SensorModel(robot, setup.sensor)
     data = read_log(args.log, robot, model.columns, setup.log)

@@ -11,7 +11,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .._version import __version__
-from ..config.generate import generate, write
 from ..core.errors import FdiError
 from .console import Parser, console, guarded
 
@@ -43,6 +42,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _init(args: argparse.Namespace) -> int:
+    from ..config.generate import generate, write  # the heavy layers, once it runs
+
     if args.out:  # refused before the minute of work, when it can be
         check_out(Path(args.out), args.source, args.force)
     result = generate(args.source, args.tip, args.base, args.task, args.seed)

@@ -10,7 +10,6 @@ from collections.abc import Sequence
 
 from .._version import __version__
 from ..core.errors import ModelError
-from .catalog import arm_report, list_arms, refused_robots
 from .console import Parser, console, log
 
 __all__ = ["main"]
@@ -51,6 +50,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = p.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    from .catalog import arm_report, list_arms, refused_robots  # the heavy layers, once it runs
+
     if args.arm is None:
         print(f"{'name':<28} {'ee frame':<24} {'base':<18} {'locked joints':<42} urdf")
         for name, e in list_arms().items():

@@ -7,20 +7,18 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
-from ..config.experiment import load_config
 from ..core.series import column_names
 from ..io.atomic import write_csv, write_json, write_npz
 from ..io.run_folder import RunFolder, deferred_signals
-from ..logs.files import from_series, write_log
-from ..model.robot import Robot
-from ..sim.checks import run_warnings
-from ..sim.experiment import Config
-from ..sim.run import RunResult
-from ..sim.scenarios import simulate_all
-from ..sim.setup import ENGINES, SCENARIOS
+from ..sim.names import ENGINES, SCENARIOS
+
+if TYPE_CHECKING:  # the heavy layers load when a run starts, not for --help
+    from ..model.robot import Robot
+    from ..sim.experiment import Config
+    from ..sim.run import RunResult
 from .console import Parser, console, guarded, log
 
 __all__ = ["main"]
@@ -117,6 +115,9 @@ def run(cfg: Config, args: argparse.Namespace) -> int:
 def _simulate_into(
     cfg: Config, args: argparse.Namespace, names: Sequence[str], folder: RunFolder
 ) -> int:
+    from ..sim.checks import run_warnings
+    from ..sim.scenarios import simulate_all
+
     robot = cfg.robot.build()
     summary: dict[str, Any] = {
         "config": cfg.path,
@@ -185,6 +186,8 @@ def _write_log(out: Path, name: str, robot: Robot, r: RunResult, fmt: str) -> No
     estimate and alarms."""
     if fmt == "none":
         return
+    from ..logs.files import from_series, write_log
+
     data = from_series(robot, r.series, name)
     if fmt in ("mcap", "sqlite3"):
         from ..logs.rosbag import write_bag  # rosbags only for bags
@@ -210,7 +213,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    return guarded("fdi-sim", lambda: run(load_config(args.robot, args.set), args))
+
+    def go() -> int:
+        from ..config.experiment import load_config  # the heavy layers, once a run starts
+
+        return run(load_config(args.robot, args.set), args)
+
+    return guarded("fdi-sim", go)
 
 
 if __name__ == "__main__":  # pragma: no cover

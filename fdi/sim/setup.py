@@ -26,12 +26,11 @@ from ..world.plant import new_plant_work, plant_params, plant_stiffness
 from .experiment import Config
 from .loop import LoopParams, LoopState
 from .metrics import metrics_params, new_accumulator
+from .names import ENGINES, SCENARIOS
 from .run import Run, RunSetup
 
 __all__ = ["ENGINES", "SCENARIOS", "build_run", "choose_engine", "ideal_observer"]
 
-SCENARIOS = ("healthy", "fault", "accommodated")
-ENGINES = ("compiled", "reference")
 log = logging.getLogger("fdi")
 
 
