@@ -546,3 +546,20 @@ def test_a_scheduler_address_that_is_an_http_server_is_one_line_in_bounded_time(
     assert rc == 1 and "Traceback" not in err and len(err.splitlines()) == 1, err
     assert err.startswith(f"fdi-campaign: error: --scheduler {address}: no dask scheduler")
     assert time.monotonic() - start < 30  # [s]: the connection's timeout, not dask's hours
+
+
+def test_the_console_summary_is_a_short_table(small):
+    from fdi.cli.campaign import table
+
+    _, result, _ = small
+    lines = table(result.report).splitlines()
+    assert lines[0].split() == [
+        "scenario", "rows", "failed", "false", "alarms", "missed", "detections", "id.",
+        "error", "p50", "[N]", "imp.", "error", "p50", "[mm]",
+    ]  # fmt: skip
+    assert [line.split()[0] for line in lines[1:]] == ["healthy", "fault", "accommodated"]
+    by = result.report["by_scenario"]
+    for line, (name, sc) in zip(lines[1:], by.items(), strict=True):
+        assert line.split()[1:3] == [str(sc["rows"]), str(sc["failed"])], name
+    assert lines[1].split()[-2] == "-"  # a healthy run has no identification error
+    assert len({len(line) for line in lines}) == 1  # the columns line up

@@ -4,7 +4,6 @@ Exit codes: 0 success, 1 runtime failure (or missing extras), 2 bad spec or argu
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -39,6 +38,35 @@ def _parser() -> Parser:
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--version", action="version", version=f"fdi {__version__}")
     return p
+
+
+def table(report: dict[str, Any]) -> str:
+    """The campaign per scenario, in a few columns: rates with their 95 % intervals,
+    medians of the identification error [N] and the impedance error [mm]."""
+
+    def rate(x: dict[str, Any] | None) -> str:
+        if not x or x.get("value") is None:
+            return "-"
+        lo, hi = x["ci95"]
+        return f"{x['value']:.3f} [{lo:.3f}, {hi:.3f}]"
+
+    def median(x: dict[str, Any] | None, scale: float = 1.0) -> str:
+        p50 = (x or {}).get("p50")
+        return "-" if not p50 else f"{scale * p50['value']:.2f}"
+
+    head = (
+        f"{'scenario':<13} {'rows':>6} {'failed':>6}  {'false alarms':<22} "
+        f"{'missed detections':<22} {'id. error p50 [N]':>17} {'imp. error p50 [mm]':>19}"
+    )
+    lines = [head]
+    for name, sc in report["by_scenario"].items():
+        lines.append(
+            f"{name:<13} {sc['rows']:>6} {sc['failed']:>6}  {rate(sc['false_alarms']):<22} "
+            f"{rate(sc.get('missed_detection_rate')):<22} "
+            f"{median(sc.get('identification_error_N')):>17} "
+            f"{median(sc['impedance_error_rms_after_fault_m'], 1e3):>19}"
+        )
+    return "\n".join(lines)
 
 
 def _line(report: dict[str, Any]) -> str:
@@ -104,7 +132,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         log.error("fdi-campaign: error: %s", exc)
         return 1
     print(_line(result.report))
-    print(json.dumps({k: round(v, 3) for k, v in result.timings.items()}))
+    print(table(result.report))
+    t = result.timings
+    print(
+        f"wall {t['wall']:.1f} s on {t['workers']:.0f} workers: simulate "
+        f"{t.get('simulate', 0.0):.1f} s of worker time, write {t.get('write', 0.0):.1f} s"
+    )
     if not result.complete:
         log.warning("fdi-campaign: not every chunk finished; run the same command to resume")
         return exit_code(KeyboardInterrupt()) if result.interrupted else 1
