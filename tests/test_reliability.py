@@ -219,7 +219,7 @@ def _sim(out: Path, *extra: str) -> int:
 def test_a_rerun_replaces_the_folder_whole(tmp_path):
     out = tmp_path / "run"
     assert _sim(out) == 0
-    assert _sim(out, "--scenario", "healthy", "--log", "none") == 0
+    assert _sim(out, "--scenario", "healthy", "--log", "none", "--csv") == 0
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary["scenarios"]) == ["healthy"] and summary["completed"] is True
     assert sorted(p.name for p in out.iterdir()) == sorted([*summary["files"], "summary.json"])
@@ -228,7 +228,9 @@ def test_a_rerun_replaces_the_folder_whole(tmp_path):
 
 
 def test_out_is_checked_before_anything_is_simulated(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cli, "simulate_all", lambda *a, **k: pytest.fail("simulated"))
+    import fdi.sim.scenarios  # fdi-sim imports it once a run starts
+
+    monkeypatch.setattr(fdi.sim.scenarios, "simulate_all", lambda *a, **k: pytest.fail("ran"))
     a_file = tmp_path / "a_file"
     a_file.write_text("x")
     assert _sim(a_file) == 2
@@ -268,7 +270,7 @@ def test_an_interrupt_while_a_scenario_is_written_keeps_it_whole(tmp_path, monke
 
     monkeypatch.setattr(cli, "write_csv", interrupted_write)
     out = tmp_path / "run"
-    assert _sim(out) == 130
+    assert _sim(out, "--csv") == 130
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary["scenarios"]) == ["healthy"] and summary["completed"] is False
     assert sorted(p.name for p in out.iterdir()) == sorted([*summary["files"], "summary.json"])

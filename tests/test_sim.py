@@ -93,7 +93,9 @@ def test_the_hand_is_a_state_dependent_force_on_the_plant():
 
 def test_every_output_and_figure_is_written(tmp_path, capsys):
     out = tmp_path / "run"
-    rc = cli.main(["--robot", str(REAL), "--out", str(out), "--set", "simulation.horizon=2.5"])
+    rc = cli.main(
+        ["--robot", str(REAL), "--out", str(out), "--set", "simulation.horizon=2.5", "--csv"]
+    )
     assert rc == 0
     for name in FIGURES:
         assert (out / name).stat().st_size > 10_000, name
@@ -126,6 +128,9 @@ def test_one_scenario_ideal_reference_engine_and_version(tmp_path, capsys):
     assert list(summary["scenarios"]) == ["fault"] and summary["ideal"] is True
     assert summary["scenarios"]["fault"]["engine"] == "reference"
     assert not list(out.glob("*.png")) and not (out / "healthy.npz").exists()
+    # the series once, in the .npz, and the log a robot would write (issue 25: the CSV
+    # series doubled a UR5 run's 54 MB); --csv adds them as text
+    assert summary["files"] == ["fault.log.csv", "fault.npz"]
     capsys.readouterr()
     with pytest.raises(SystemExit) as exc:
         cli._parser().parse_args(["--version"])

@@ -47,6 +47,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument(
+        "--csv",
+        action="store_true",
+        help="also write every series as <scenario>.csv (the .npz holds them all already)",
+    )
+    p.add_argument(
         "--log",
         choices=LOG_FORMATS,
         default="csv",
@@ -140,7 +145,8 @@ def _simulate_into(
                 name = r.name
                 results[name] = r
                 write_npz(folder.path(f"{name}.npz"), r.series)
-                write_csv(folder.path(f"{name}.csv"), r.series, columns)
+                if args.csv:  # the same series as the .npz, as text: on request only
+                    write_csv(folder.path(f"{name}.csv"), r.series, columns)
                 _write_log(folder.path(""), name, robot, r, args.log)
                 summary["files"] = folder.files()
                 summary["scenarios"][name] = r.summary.to_dict()
