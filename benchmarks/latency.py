@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 from floor import new_stream_state, stream_update
 
 import fdi
@@ -68,20 +67,9 @@ def samples(config: str, calls: int) -> tuple[fdi.Robot, fdi.Config, Samples]:
 
 def raw_readings(robot: fdi.Robot, cfg: SensorConfig, log: Samples) -> Samples:
     """The same samples as a sensor at ``cfg.frame`` reads them (6-D, in its frame and sign,
-    with the tool's weight and the tare): the sensor model run backwards with Pinocchio's
-    force action, no moment about the end effector."""
-    model, data = robot.model, robot.model.createData()
-    fid, sign = model.getFrameId(cfg.frame), -1.0 if cfg.reports == "wrench_on_sensor" else 1.0
-    out = np.empty((len(log.t), 6))
-    for k, (q, f) in enumerate(zip(log.q, log.wrench, strict=True)):
-        pin.framesForwardKinematics(model, data, q)
-        S, E = data.oMf[fid], data.oMf[robot.frame_id]
-        wrench = np.zeros(6)
-        wrench[list(robot.rows)] = f
-        in_S = pin.SE3(S.rotation, S.translation - E.translation).actInv(pin.Force(wrench))
-        hold = -cfg.tool_mass * (S.rotation.T @ model.gravity.linear)
-        in_S = in_S + pin.SE3(np.eye(3), cfg.tool_com).act(pin.Force(hold, np.zeros(3)))
-        out[k] = sign * in_S.vector + cfg.tare
+    with the tool's weight and the tare): ``SensorModel.to_reading``."""
+    model = SensorModel(robot, cfg)
+    out = np.stack([model.to_reading(q, f) for q, f in zip(log.q, log.wrench, strict=True)])
     return log._replace(wrench=out)
 
 

@@ -123,3 +123,14 @@ def test_sensor_model_from_config_reads_the_robot_and_sensor_sections():
     moment = np.cross(model.cfg.tool_com, hold)
     reading = -np.concatenate([hold, moment]) + model.cfg.tare  # wrench_on_sensor
     assert_close(model.to_task(q, reading), 0.0, rtol=0.0, atol=1e-12)
+
+
+def test_to_reading_runs_to_task_backwards_on_a_task_of_forces():
+    model = SensorModel.from_config(ROOT / "examples" / "panda_ft.yaml")  # task xyz
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = pin.randomConfiguration(model.robot.model)
+        f = rng.normal(0.0, 15.0, 3)
+        reading = model.to_reading(q, f)
+        assert reading.shape == (6,)
+        assert_close(model.to_task(q, reading), f, rtol=0.0, atol=1e-11)

@@ -6,7 +6,6 @@ with one mistake at a time in the config, or in the log's units."""
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import fdi
@@ -35,18 +34,8 @@ def hand_log():
     )
     robot = cfg.robot.build()
     log = fdi.from_series(robot, fdi.simulate(cfg, "healthy").series, "hand")
-    sensor = fdi.load_diagnosis_config(SENSOR_CONFIG).sensor
-    model, data = robot.model, robot.model.createData()
-    fid, g = model.getFrameId(sensor.frame), model.gravity.linear
-    reading = np.zeros((len(log.t), 6))
-    for k, q in enumerate(log.q):
-        pin.framesForwardKinematics(model, data, q)
-        S, E = data.oMf[fid], data.oMf[robot.frame_id]
-        R, F = S.rotation, log.wrench[k]
-        hold = -sensor.tool_mass * (R.T @ g)
-        moment = -R.T @ np.cross(S.translation - E.translation, F)
-        by_arm = np.concatenate([R.T @ F + hold, moment + np.cross(sensor.tool_com, hold)])
-        reading[k] = -by_arm + sensor.tare
+    model = fdi.SensorModel(robot, fdi.load_diagnosis_config(SENSOR_CONFIG).sensor)
+    reading = np.stack([model.to_reading(q, f) for q, f in zip(log.q, log.wrench, strict=True)])
     return robot, log._replace(wrench=reading, columns=WRENCH)
 
 

@@ -229,6 +229,26 @@ class SensorModel:
         s = load_sections(path, overrides)  # YAML only when a file is read
         return cls(s.robot, SensorConfig.parse(s.top.section("sensor", required=False)))
 
+    def to_reading(self, q: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """What the sensor reads (len(columns),) at q when the task force is f (m,), with
+        no moment about the end effector on the axes the task does not hold: ``to_task``
+        run backwards, through Pinocchio's force action (an independent path, so that
+        each checks the other), for making a log as a real sensor would write it."""
+        f = np.asarray(f, dtype=float)
+        if self.in_task:
+            return f.copy()
+        model, data, cfg = self.robot.model, self._data, self.cfg
+        pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
+        S = data.oMf[model.getFrameId(cfg.frame)]
+        E = data.oMf[self.robot.frame_id]
+        wrench = np.zeros(6)
+        wrench[list(self.robot.rows)] = f
+        by_arm = pin.SE3(S.rotation, S.translation - E.translation).actInv(pin.Force(wrench))
+        hold = -cfg.tool_mass * (S.rotation.T @ model.gravity.linear)  # in S, at the com
+        by_arm = by_arm + pin.SE3(np.eye(3), cfg.tool_com).act(pin.Force(hold, np.zeros(3)))
+        sign = -1.0 if cfg.reports == "wrench_on_sensor" else 1.0
+        return np.asarray(sign * by_arm.vector + cfg.tare, dtype=float)
+
     def to_task(self, q: np.ndarray, reading: np.ndarray) -> np.ndarray:
         """The force f (m,) [N, N m] of the observer from a reading (len(columns),) at q."""
         reading = as_array(np.asarray(reading, dtype=float))
