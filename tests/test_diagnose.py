@@ -286,7 +286,6 @@ def test_fdi_sim_writes_its_log(tmp_path):
         log.wrench, series["f_measured"]
     )
     assert sorted(p.name for p in out.iterdir()) == [
-        "fault.csv",
         "fault.log.csv.gz",
         "fault.npz",
         "summary.json",

@@ -36,15 +36,30 @@ def save_png(fig: Figure, path: Path) -> Path:
     return path
 
 
+def _positive(x: np.ndarray) -> np.ndarray:
+    """x with its values <= 0 masked (NaN): a log axis cannot draw them, and a floor would
+    draw a zero as a line decades below the data."""
+    x = np.asarray(x, dtype=float)
+    return np.where(x > 0, x, np.nan)
+
+
 def residual_lines(ax: Axes, series: Mapping[str, np.ndarray]) -> list[Line2D]:
     """||e_x||, the detection threshold and the dead-zone threshold of a run's or a
-    diagnosis's series, on a log scale."""
+    diagnosis's series, on a log scale whose lower end is a decade below the residual's
+    1st percentile. A dead zone of zero is not drawn; its legend entry says so."""
     t = series["t"]
-    lines = ax.semilogy(t, np.maximum(series["residual"], 1e-9), lw=1, label="||e_x||")
+    r = _positive(series["residual"])
+    lines = ax.semilogy(t, r, color="C0", lw=1, label="||e_x||")
     lines += ax.semilogy(
-        t, np.maximum(series["threshold"], 1e-9), "r--", lw=1, label="detection threshold"
+        t, _positive(series["threshold"]), color="C1", lw=1.2, label="detection threshold"
     )
-    lines += ax.semilogy(
-        t, np.maximum(series["dead_zone"], 1e-9), "g:", lw=1, label="dead-zone threshold ε(t)"
-    )
+    dz = _positive(series["dead_zone"])
+    if np.isfinite(dz).any():
+        lines += ax.semilogy(t, dz, "g:", lw=1, label="dead-zone threshold ε(t)")
+    else:
+        lines += ax.plot([], [], "g:", lw=1, label="dead-zone threshold ε(t) = 0")
+    finite = r[np.isfinite(r)]
+    if finite.size:
+        low = 10.0 ** np.floor(np.log10(np.percentile(finite, 1.0)) - 1.0)
+        ax.set_ylim(bottom=low)
     return lines

@@ -20,6 +20,7 @@ from .axes import axes_or_new, residual_lines, save_png
 
 __all__ = [
     "FIGURES",
+    "impedance_scale",
     "plot_fault_estimates",
     "plot_impedance_error",
     "plot_residual",
@@ -37,13 +38,20 @@ FIGURES = {
 
 
 def _mark_onset(ax: Axes, result: RunResult) -> list[Line2D]:
+    """The fault's onset as a grey dotted line, the detection as a red triangle on the top
+    edge with its delay in the legend: a millisecond apart on a 10 s axis, two lines would
+    lie on one another."""
     out = []
     onset = result.summary.fault_onset
     if onset is not None:
-        out.append(ax.axvline(onset, color="0.5", ls=":", lw=1, label="fault onset"))
+        out.append(ax.axvline(onset, color="0.4", ls=":", lw=1.2, label="fault onset"))
     det = result.summary.detection_time
     if det is not None:
-        out.append(ax.axvline(det, color="tab:red", ls="--", lw=1, label="detection"))
+        delay = "" if onset is None else f" (+{1e3 * (det - onset):.0f} ms)"
+        out += ax.plot(
+            [det], [1.0], "v", color="tab:red", ms=8, clip_on=False,
+            transform=ax.get_xaxis_transform(), label=f"detection{delay}",
+        )  # fmt: skip
     return out
 
 
@@ -95,9 +103,21 @@ def plot_residual(result: RunResult, ax: Axes | None = None) -> list[Line2D]:
     return lines
 
 
+def impedance_scale(results: Mapping[str, RunResult]) -> float:
+    """The top of the impedance-error axis [mm] shared by Figs. 2, 4 and 5, so that the
+    benefit of accommodation reads from the figures, not from their axes."""
+    tops = [
+        1e3 * float(np.nanmax(np.linalg.norm(r.series["xi_true"], axis=1)))
+        for r in results.values()
+    ]
+    return 1.05 * max([t for t in tops if np.isfinite(t)], default=1.0)
+
+
 def save_figures(results: Mapping[str, RunResult], out_dir: Path) -> list[Path]:
-    """Write every figure whose scenario is among ``results``; returns the paths written."""
+    """Write every figure whose scenario is among ``results``; returns the paths written.
+    The impedance errors of every scenario share one scale."""
     written = []
+    top = impedance_scale(results)
     for name, (scenario, kind) in FIGURES.items():
         if scenario not in results:
             continue
@@ -111,6 +131,7 @@ def save_figures(results: Mapping[str, RunResult], out_dir: Path) -> list[Path]:
             fig, ax = plt.subplots(figsize=(6.4, 3.6))
             if kind == "impedance":
                 plot_impedance_error(r, ax)
+                ax.set_ylim(0.0, top)
                 ax.set_title(f"Impedance error, {scenario}")
             else:
                 plot_residual(r, ax)
