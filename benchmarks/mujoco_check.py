@@ -4,10 +4,10 @@ The arm of a shipped config (by default Panda) is handed to MuJoCo from Pinocchi
 of its URDF: each joint's placement, axis and link inertia, exact (no mass error), with
 the config's Coulomb friction as MuJoCo's joint ``frictionloss`` (its own constraint
 model, which fdi's observers do not know) and the URDF's damping. MuJoCo integrates it
-(RK4, two steps per period) with its own dynamics and Jacobians. fdi's impedance
-controller, its momentum observer and its PI observer run in the loop as an integrator
-would run them (docs/integrators.md): the momentum observer first, the PI estimate
-learning only what it explains, subtracted once a sensor fault is confirmed.
+(RK4, two steps per period) with its own dynamics and Jacobians. fdi's
+``Diagnoser`` (the momentum observer first, the PI estimate learning only what it
+explains, subtracted once a sensor fault is confirmed) and ``ImpedanceController.update``
+run in the loop as an integrator would run them (docs/integrators.md).
 
 Runs (the event at 1 s, 0.8 s after it, the person's force the config's): none; the
 config's bias; a push on every link the sensor does not see (30 N downward, 3 cm off the
@@ -108,11 +108,10 @@ def run(arm: str, name: str, over: dict) -> dict:
     mujoco.mj_forward(mm, md)
     ee = robot.model.frames[robot.frame_id]
     tool_body, tool_at = ee.parentJoint, ee.placement.translation  # joint j is body "j{j}"
-    observer = fdi.FaultObserver(robot, cfg.observer)
-    observer.check_declarations = False  # the contact observer checks them
-    contact = fdi.ContactObserver(robot, cfg.momentum, DT, cfg.observer.stream)
+    # the integrator's path: the whole diagnosis in one call, the controller on its
+    # corrected force, the model terms computed once for both (docs/integrators.md)
+    diagnoser = fdi.Diagnoser(robot, cfg.observer, None, cfg.momentum, cfg.accommodation, DT)
     controller = fdi.ImpedanceController(robot, cfg.controller, DT, cfg.simulation.q0)
-    hold = fdi.Reference(robot.ee_position(q0), np.zeros(robot.m), np.zeros(robot.m))
     amp = np.asarray(cfg.interaction.amplitude, dtype=float)
     bias = np.asarray(cfg.fault.value, dtype=float) if over.get("bias") else np.zeros(robot.m)
     jacp, jacr = np.zeros((3, mm.nv)), np.zeros((3, mm.nv))
@@ -136,21 +135,22 @@ def run(arm: str, name: str, over: dict) -> dict:
         if "impact" in over and ONSET <= t < ONSET + 0.02:
             f_ext = f_ext + over["impact"]
         reading = f_ext + (bias if t >= ONSET else 0.0)
-        c = contact.update(t, q, v, tau_prev, reading)
-        e = observer.update(t, q, v, tau_prev, reading, may_adapt=c.may_adapt)
-        alarm |= e.alarm
-        f = reading - e.w if c.accommodate else reading
-        accommodated |= c.accommodate
-        out = controller.step(q, v, robot.terms(q, v), hold, f, f)
-        tau_prev = out.tau
-        tau = out.tau - jac(tool_body, at(tool_body, tool_at)).T @ f_ext
+        d = diagnoser.update(t, q, v, tau_prev, reading)
+        alarm |= d.alarm
+        accommodated |= d.accommodated
+        tau_prev = controller.update(
+            t, q, v, d.corrected, d.corrected_feedforward, diagnoser.terms
+        ).copy()
+        tau = tau_prev - jac(tool_body, at(tool_body, tool_at)).T @ f_ext
         if "push" in over and ONSET <= t < ONSET + PUSH:
             j, offset, force = over["push"]
             tau = tau + jac(j, at(j, offset)).T @ force
         md.qfrc_applied[:] = tau
         for _ in range(SUB):
             mujoco.mj_step(mm, md)
-    o = contact.outcome()
+    o = diagnoser.outcome()
+    assert o is not None
+    observer = diagnoser.observer
     return {
         "run": name,
         "diagnosis": o.diagnosis,
