@@ -77,3 +77,29 @@ def test_the_residual_figure_masks_zeros_and_starts_a_decade_below(runs):
     assert lines[2].get_label() == "dead-zone threshold ε(t) = 0"
     assert len(lines[2].get_xdata()) == 0
     plt.close(fig)
+
+
+def test_the_campaign_histogram_counts_whole_runs():
+    from fdi.campaign.figures import plot_histogram
+
+    fig, ax = plt.subplots()
+    plot_histogram([0.1, 0.2, 0.2, 0.5], "error [N]", ax, bins=4)
+    fig.canvas.draw()
+    ticks = ax.get_yticks()
+    assert len(ticks) >= 2 and np.allclose(ticks, np.round(ticks))
+    plt.close(fig)
+
+
+def test_the_detectability_map_ends_where_the_grid_ends():
+    from fdi.campaign.figures import plot_detectability_map
+
+    q1 = [-1.0, 0.0, 1.0] * 2
+    q2 = [0.5] * 3 + [2.5] * 3
+    fig, ax = plt.subplots()
+    mesh = plot_detectability_map(q1, q2, [4.0, 6.0, 8.0, 5.0, 7.0, 9.0], ax)
+    corners = mesh.get_coordinates()  # (rows + 1, cols + 1, 2) cell corners
+    assert corners[..., 0].min() == -1.0 and corners[..., 0].max() == 1.0
+    assert corners[..., 1].min() == 0.5 and corners[..., 1].max() == 2.5
+    # each value still written at its own sample
+    assert sorted((t.get_position(), t.get_text()) for t in ax.texts)[0] == ((-1.0, 0.5), "4")
+    plt.close(fig)

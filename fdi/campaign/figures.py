@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import LogNorm
-from matplotlib.ticker import FuncFormatter
+from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from ..figures.axes import axes_or_new, save_png
 from .report import wilson
@@ -58,6 +58,7 @@ def plot_histogram(
         ax.legend(fontsize=8)
     ax.set_xlabel(label)
     ax.set_ylabel("runs")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count: no tick at half a run
     ax.grid(True, alpha=0.3)
     return out
 
@@ -178,10 +179,13 @@ def _two_five(v: float, _: Any) -> str:
 
 
 def _edges(a: np.ndarray) -> np.ndarray:
+    """Cell edges: halfway between samples, and the outer ones at the first and last
+    sample, so that the map ends where the sampled grid ends (the edge cells are half
+    cells); a single sample gets a cell of 1 about it."""
     if a.size == 1:
         return np.array([a[0] - 0.5, a[0] + 0.5])
     mid = 0.5 * (a[1:] + a[:-1])
-    return np.concatenate([[2 * a[0] - mid[0]], mid, [2 * a[-1] - mid[-1]]])
+    return np.concatenate([[a[0]], mid, [a[-1]]])
 
 
 def campaign_figures(
