@@ -241,19 +241,21 @@ def declare_alone(
     acc: np.ndarray,
     event: bool,
     restart: bool,
-) -> None:
+) -> float:
     """``declaration_step`` for an observer that judges no jump of the reading (the PI
-    observer alone): each jump counts at once. One compiled call per sample."""
+    observer alone): each jump counts at once. One compiled call per sample; returns
+    ``exceeded_count``."""
     declaration_step(P, S, t, h, f, v, acc, event, restart)
     count_jump(S)
+    return exceeded_count(S.scal)
 
 
-def exceeded_count(S: DeclarationState) -> float:
+@kernel
+def exceeded_count(sc: np.ndarray) -> float:
     """The samples committed against the declarations so far (a jump waiting for its
-    verdict not yet): a caller warns (``new_warnings``) only when it changed, not on every
-    sample."""
-    sc = S.scal
-    return float(sc[RATE_N] - sc[PENDING] + sc[NOISE_N] + sc[VEL_N])
+    verdict not yet), from a ``DeclarationState.scal``: a caller warns (``new_warnings``)
+    only when it changed, not on every sample."""
+    return sc[RATE_N] - sc[PENDING] + sc[NOISE_N] + sc[VEL_N]
 
 
 @kernel

@@ -217,7 +217,7 @@ class ContactObserver:
     def _warn(self) -> None:
         if not self.warn:
             return
-        exceeded = exceeded_count(self.state.declarations)
+        exceeded = exceeded_count(self.state.declarations.scal)
         if exceeded != self._exceeded:  # a breach since the last sample: warn once
             self._exceeded = exceeded
             d = self.state.declarations

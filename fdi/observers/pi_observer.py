@@ -33,7 +33,6 @@ from .declarations import (
     declaration_params,
     declaration_report,
     declare_alone,
-    exceeded_count,
     new_declaration_state,
     new_warnings,
 )
@@ -352,8 +351,7 @@ class FaultObserver:
         self._invalid_run = 0
         if self.check_declarations:
             # alone, no observer judges a jump of the reading: each counts at once
-            self._declare(*self._declare_args(t, dt, not have_input))
-            exceeded = exceeded_count(self.declaration_state)
+            exceeded = self._declare(*self._declare_args(t, dt, not have_input))
             if exceeded != self._exceeded:  # a breach since the last sample: warn once
                 self._exceeded = exceeded
                 d = self.declaration_state

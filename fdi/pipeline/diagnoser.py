@@ -33,7 +33,12 @@ from ..model import rigid_body
 from ..model.robot import Robot
 from ..model.sensor import SensorConfig, SensorModel
 from ..model.spec import load_sections
-from ..observers.declarations import exceeded_count, new_warnings
+from ..observers.declarations import (
+    DeclarationParams,
+    DeclarationState,
+    exceeded_count,
+    new_warnings,
+)
 from ..observers.discrimination import NONE, SENSOR_FAULT
 from ..observers.momentum_observer import ContactObserver
 from ..observers.momentum_params import (
@@ -247,8 +252,7 @@ class Diagnoser:
         self._invalid_run = 0
         self._t_prev, self._has_prev = t, True
         if status == NEW_BREACH:  # a declaration broken since the last sample: warn once
-            d = self.state.momentum.declarations if self.contact else self.state.declarations
-            dp = self.params.momentum.declarations if self.contact else self.params.declarations
+            dp, d = self._declared()
             for line in new_warnings(dp, d, self._warned):
                 log.warning("fdi: %s", line)
         return True
@@ -294,8 +298,7 @@ class Diagnoser:
         S = self.state
         o = S.observer
         det = o.scal[DET_TIME]
-        d = S.momentum.declarations if self.contact else S.declarations
-        ok = exceeded_count(d) == 0.0
+        ok = exceeded_count(self._declared()[1].scal) == 0.0
         return DiagnoserOutput(
             self._in.t_seen,
             S.f.copy(),
@@ -316,6 +319,13 @@ class Diagnoser:
             self._gap,
             self._sensor_ok,
         )
+
+    def _declared(self) -> tuple[DeclarationParams, DeclarationState]:
+        """The declarations' check that runs: the momentum observer's, else the PI
+        observer's own (``pipeline_step`` keeps the one of the two)."""
+        if self.contact is not None:
+            return self.params.momentum.declarations, self.state.momentum.declarations
+        return self.params.declarations, self.state.declarations
 
     def declarations(self) -> dict:
         """Each declaration against the data so far (``declaration_report``)."""

@@ -20,14 +20,11 @@ from ..core.jit import kernel
 from ..model.rigid_body import RigidBody, RigidBodyWork, Terms, difference, terms
 from ..model.sensor import SensorParams, sensor_wrench
 from ..observers.declarations import (
-    NOISE_N,
-    PENDING,
-    RATE_N,
-    VEL_N,
     DeclarationParams,
     DeclarationState,
     count_jump,
     declaration_step,
+    exceeded_count,
 )
 from ..observers.discrimination import SENSOR_FAULT
 from ..observers.momentum_kernel import momentum_step
@@ -154,7 +151,7 @@ def pipeline_step(
     for i in range(q.shape[0]):
         S.q_prev[i] = q[i]
     sc = S.momentum.declarations.scal if P.momentum.enabled else S.declarations.scal
-    exceeded = sc[RATE_N] - sc[PENDING] + sc[NOISE_N] + sc[VEL_N]  # as exceeded_count
+    exceeded = exceeded_count(sc)
     if exceeded != S.flags[EXCEEDED]:
         S.flags[EXCEEDED] = exceeded
         return NEW_BREACH
