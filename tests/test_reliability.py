@@ -289,8 +289,20 @@ def _command(*args: str) -> list[str]:
 @pytest.mark.parametrize("delay", [0.4, 2.0])
 def test_a_signal_at_any_moment_is_one_line_and_its_exit_code(sig, code, delay, tmp_path):
     out = tmp_path / "run"
+    # a 60 s horizon keeps the run going past 2 s (about 5 s here; the shipped 10 s run now
+    # ends near 2 s, and a signal while the interpreter shuts down finds no handler)
     proc = subprocess.Popen(
-        _command("--robot", str(REAL), "--out", str(out), "--no-plots"),
+        _command(
+            "--robot",
+            str(REAL),
+            "--out",
+            str(out),
+            "--no-plots",
+            "--log",
+            "none",
+            "--set",
+            "simulation.horizon=60",
+        ),
         stderr=subprocess.PIPE,
         stdout=subprocess.DEVNULL,
         cwd=ROOT,
