@@ -82,3 +82,37 @@ def test_ctrl_c_while_a_campaign_starts_on_a_busy_machine_is_130(busy, tmp_path)
     rc, err = _signalled([*cmd, "--no-progress", "--no-plots"], signal.SIGINT, 2.5, tmp_path)
     assert rc == 130, err
     assert "Traceback" not in err, err
+
+
+HALF_STARTED = """
+import os, signal, sys, threading, time
+from distributed.deploy.spec import SpecCluster
+from fdi.campaign.runner import _client
+
+def interrupt_once_a_worker_exists():
+    # the half-started state: the cluster has made its worker, which has not started
+    while not any(getattr(c, "_created", None) for c in list(SpecCluster._instances)):
+        time.sleep(0.001)
+    os.kill(os.getpid(), signal.SIGINT)
+
+if __name__ == "__main__":
+    threading.Thread(target=interrupt_once_a_worker_exists, daemon=True).start()
+    try:
+        with _client(1, None):
+            time.sleep(30)
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted\\n")
+"""
+
+
+def test_an_interrupt_inside_the_cluster_start_leaves_no_exit_traceback(tmp_path):
+    """dask's exit hook closes every cluster it knows; a half-started one fails that close
+    (AssertionError: Status.init), printed after the command said it was interrupted."""
+    pytest.importorskip("dask.distributed")
+    script = tmp_path / "half_started.py"
+    script.write_text(HALF_STARTED)
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.strip().splitlines() == ["interrupted"], done.stderr

@@ -111,7 +111,11 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         finally:
             client.close()
         return
+    from distributed.deploy.spec import SpecCluster
+
     n = workers or os.cpu_count() or 1
+    before = set(SpecCluster._instances)
+    client = None
     try:
         cluster = LocalCluster(
             n_workers=n,
@@ -122,18 +126,33 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
             # scipy's OpenBLAS busy-waits a second thread on tiny SVDs: one worker, one core
             env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
         )
-    except RuntimeError as exc:  # a worker process that could not start
-        raise FdiError(
+        client = Client(cluster)
+        yield client
+    except RuntimeError as exc:
+        if client is not None:  # the caller's error, not the cluster's start
+            raise
+        raise FdiError(  # a worker process that could not start
             f"fdi.campaign: the local cluster did not start ({exc}); if this came from a "
             f"script: {MAIN_GUARD}"
         ) from None
-
-    client = Client(cluster)
-    try:
-        yield client
     finally:
-        client.close()
-        cluster.close()
+        if client is not None:
+            client.close()
+        _close_quietly(set(SpecCluster._instances) - before, SpecCluster._instances)
+
+
+def _close_quietly(clusters: set[Any], registry: Any) -> None:
+    """Close the clusters this call started, and take them off dask's exit list.
+
+    An interrupt inside ``LocalCluster(...)`` leaves a half-started cluster that nothing
+    returned: its workers that never started fail dask's own close (an ``AssertionError``
+    on ``Status.init``), and dask's exit hook would print that as a traceback after the
+    command has said it was interrupted. What could start is stopped here; the rest had no
+    process."""
+    for cluster in clusters:
+        with contextlib.suppress(Exception):
+            cluster.close(timeout=10)
+        registry.discard(cluster)
 
 
 def _run_tasks(
