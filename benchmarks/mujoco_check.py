@@ -47,9 +47,12 @@ def _axis(joint: pin.JointModel) -> np.ndarray:
     raise SystemExit(f"mujoco_check: joint type {name} is not handled (revolute only)")
 
 
-def mjcf(robot: fdi.Robot, coulomb: np.ndarray) -> str:
-    """MuJoCo's model of the arm: one body per joint, nested as Pinocchio's tree."""
+def mjcf(robot: fdi.Robot, coulomb: np.ndarray, limits: bool = False) -> str:
+    """MuJoCo's model of the arm: one body per joint, nested as Pinocchio's tree; limits:
+    the URDF's position limits as MuJoCo's joint limits (its soft constraint, default
+    solref and solimp)."""
     model = robot.model
+    lo, hi = robot.limits
     children: dict[int, list[int]] = {}
     for j in range(1, model.njoints):
         children.setdefault(model.parents[j], []).append(j)
@@ -64,10 +67,13 @@ def mjcf(robot: fdi.Robot, coulomb: np.ndarray) -> str:
         iv = model.joints[j].idx_v
         inner = "".join(body(c) for c in children.get(j, []))
         axis = " ".join(f"{a:g}" for a in _axis(model.joints[j]))
+        iq = model.joints[j].idx_q
+        bounded = limits and np.isfinite(lo[iq]) and np.isfinite(hi[iq])
+        stop = f'limited="true" range="{lo[iq]:.9g} {hi[iq]:.9g}" ' if bounded else ""
         return (
             f'<body name="j{j}" pos="{" ".join(f"{x:.9g}" for x in X.translation)}" '
             f'quat="{quat.w:.12g} {quat.x:.12g} {quat.y:.12g} {quat.z:.12g}">'
-            f'<joint name="q{j}" type="hinge" axis="{axis}" '
+            f'<joint name="q{j}" type="hinge" axis="{axis}" {stop}'
             f'damping="{robot.damping[iv]:.9g}" frictionloss="{coulomb[iv]:.9g}"/>'
             f'<inertial pos="{" ".join(f"{x:.9g}" for x in inertia.lever)}" '
             f'mass="{max(inertia.mass, 1e-6):.9g}" fullinertia="{fi}"/>{inner}</body>'
@@ -75,7 +81,8 @@ def mjcf(robot: fdi.Robot, coulomb: np.ndarray) -> str:
 
     g = " ".join(f"{x:g}" for x in model.gravity.linear)
     return (
-        f'<mujoco><option timestep="{DT / SUB}" gravity="{g}" integrator="RK4"/>'
+        '<mujoco><compiler angle="radian"/>'
+        f'<option timestep="{DT / SUB}" gravity="{g}" integrator="RK4"/>'
         f"<worldbody>{''.join(body(c) for c in children.get(0, []))}</worldbody></mujoco>"
     )
 
@@ -97,11 +104,14 @@ def agreement(arm: str) -> str:
     return f"M within {dM:.1e} and g within {dg:.1e} of Pinocchio's (relative, max)"
 
 
-def run(arm: str, name: str, over: dict) -> dict:
-    cfg = fdi.load_config(CONFIGS / f"{arm}.yaml", [f"fault.onset={ONSET}"])
+def run(arm: str, name: str, over: dict, extra: tuple[str, ...] = ()) -> dict:
+    """One run; extra: config overrides. over: the run's events ('bias', 'push',
+    'impact'), 'limits' (MuJoCo's joint limits on), 'raw' (the controller takes the raw
+    reading: no accommodation) and 'horizon' [s] after the event (else AFTER)."""
+    cfg = fdi.load_config(CONFIGS / f"{arm}.yaml", [f"fault.onset={ONSET}", *extra])
     robot = cfg.robot.build()
     coulomb = np.asarray(cfg.plant.coulomb_positive, dtype=float)
-    mm = mujoco.MjModel.from_xml_string(mjcf(robot, coulomb))
+    mm = mujoco.MjModel.from_xml_string(mjcf(robot, coulomb, bool(over.get("limits"))))
     md = mujoco.MjData(mm)
     q0 = np.array(cfg.simulation.q0, dtype=float)
     md.qpos[:] = q0
@@ -116,6 +126,8 @@ def run(arm: str, name: str, over: dict) -> dict:
     bias = np.asarray(cfg.fault.value, dtype=float) if over.get("bias") else np.zeros(robot.m)
     jacp, jacr = np.zeros((3, mm.nv)), np.zeros((3, mm.nv))
     tau_prev, alarm, accommodated = None, False, False
+    lo, hi = robot.limits
+    at_stop = held = 0
 
     def at(body: int, offset: np.ndarray) -> np.ndarray:
         b = mm.body(f"j{body}").id
@@ -125,7 +137,7 @@ def run(arm: str, name: str, over: dict) -> dict:
         mujoco.mj_jac(mm, md, jacp, jacr, point, mm.body(f"j{body}").id)
         return jacp.copy()
 
-    for k in range(round((ONSET + AFTER) / DT) + 1):
+    for k in range(round((ONSET + over.get("horizon", AFTER)) / DT) + 1):
         t = k * DT
         mujoco.mj_kinematics(mm, md)  # mj_step leaves the frames of the state before it
         mujoco.mj_comPos(mm, md)
@@ -138,9 +150,10 @@ def run(arm: str, name: str, over: dict) -> dict:
         d = diagnoser.update(t, q, v, tau_prev, reading)
         alarm |= d.alarm
         accommodated |= d.accommodated
-        tau_prev = controller.update(
-            t, q, v, d.corrected, d.corrected_feedforward, diagnoser.terms
-        ).copy()
+        at_stop += bool(np.any((q < lo) | (q > hi)))
+        held += d.at_limit
+        f_in, f_ff = (d.f, d.f) if over.get("raw") else (d.corrected, d.corrected_feedforward)
+        tau_prev = controller.update(t, q, v, f_in, f_ff, diagnoser.terms).copy()
         tau = tau_prev - jac(tool_body, at(tool_body, tool_at)).T @ f_ext
         if "push" in over and ONSET <= t < ONSET + PUSH:
             j, offset, force = over["push"]
@@ -162,6 +175,8 @@ def run(arm: str, name: str, over: dict) -> dict:
         "accommodated": accommodated,
         "w": float(np.linalg.norm(observer.w)),
         "w_error": float(np.linalg.norm(observer.w - bias)),
+        "at_stop": at_stop,
+        "held": held,
     }
 
 

@@ -47,7 +47,10 @@ def test_worse_accommodation_and_joint_limits_are_said(shipped):
     lines = run_warnings(cfg, robot, changed)
     assert lines[0].startswith("accommodation made the impedance error worse than none: ")
     assert "(0.50x)" in lines[0]
-    assert lines[1] == "healthy: the joints left their limits in 7 samples (joint_limit_violations)"
+    assert lines[1] == (
+        "healthy: a joint reached its position limit in 7 samples, on its stops "
+        "(joint_limit_violations; the observer holds its estimate there, docs/model.md)"
+    )
 
 
 def test_an_estimate_at_the_fault_sets_bound_is_said():

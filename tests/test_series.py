@@ -61,6 +61,9 @@ def test_every_declared_series_varies_in_a_reference_run():
             "plant.velocity_noise_std=1.0e-4",
             "controller.singularity.sigma_min=0.267",  # sigma_min(J) spans 0.261 to 0.273 m
             "momentum_observer={gain: 100.0}",
+            # joint 2 swings within 1.61-1.70 rad of its upper limit: this margin holds
+            # the observer over part of each swing (at_limit)
+            "observer.joint_limits={enabled: true, margin: 1.65}",
         ],
     )
     s = fdi.simulate(cfg, "accommodated").series

@@ -26,7 +26,7 @@ from typing import Any
 from .._version import __version__
 from ..core.errors import ConfigError, FdiError
 from ..io.atomic import write_json
-from ..io.run_folder import signal_received
+from ..io.run_folder import deferred_signals, signal_received
 from .chunks import detect_chunk, error_text, run_chunk
 from .report import campaign_report
 from .spec import CampaignSpec, load_campaign
@@ -117,16 +117,20 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     before = set(SpecCluster._instances)
     client = None
     try:
-        cluster = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # no fixed port: clusters side by side
-            silence_logs=logging.ERROR,
-            # scipy's OpenBLAS busy-waits a second thread on tiny SVDs: one worker, one core
-            env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
-        )
-        client = Client(cluster)
+        # an interrupt waits until the cluster is up (a few seconds): one that lands while a
+        # worker process is being spawned leaves that child a traceback of its own (EOFError
+        # on its start-up pipe) and the half-started cluster one in dask's exit hook
+        with deferred_signals():
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # no fixed port: clusters side by side
+                silence_logs=logging.ERROR,
+                # scipy's OpenBLAS busy-waits a second thread on tiny SVDs: one worker, one core
+                env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+            )
+            client = Client(cluster)
         yield client
     except RuntimeError as exc:
         if client is not None:  # the caller's error, not the cluster's start
@@ -144,11 +148,10 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
 def _close_quietly(clusters: set[Any], registry: Any) -> None:
     """Close the clusters this call started, and take them off dask's exit list.
 
-    An interrupt inside ``LocalCluster(...)`` leaves a half-started cluster that nothing
-    returned: its workers that never started fail dask's own close (an ``AssertionError``
-    on ``Status.init``), and dask's exit hook would print that as a traceback after the
-    command has said it was interrupted. What could start is stopped here; the rest had no
-    process."""
+    A cluster whose start failed is one that nothing returned: its workers that never
+    started fail dask's own close (an ``AssertionError`` on ``Status.init``), and dask's
+    exit hook would print that as a traceback after the command has said why it stopped.
+    What could start is stopped here; the rest had no process."""
     for cluster in clusters:
         with contextlib.suppress(Exception):
             cluster.close(timeout=10)

@@ -57,6 +57,7 @@ SERIES: tuple[Series, ...] = (
     Series("alarm", "", "", "the alarm has latched", True),
     Series("exceed", "", "", "the residual is over the detection threshold", True),
     Series("adapting", "", "", "w moved this sample", True),
+    Series("at_limit", "", "", "held for a joint at or near its position limit", True),
     Series("singular", "", "", "the controller damped a near-singular J", True),
     Series("accommodating", "", "", "w is subtracted from the reading", True),
     Series(
@@ -104,6 +105,7 @@ TASK_ERROR = _INDEX["task_error"]
 ALARM = _INDEX["alarm"]
 EXCEED = _INDEX["exceed"]
 ADAPTING = _INDEX["adapting"]
+AT_LIMIT = _INDEX["at_limit"]
 SINGULAR = _INDEX["singular"]
 ACCOMMODATING = _INDEX["accommodating"]
 

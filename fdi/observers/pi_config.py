@@ -17,7 +17,14 @@ from ..core.errors import ConfigError, DesignError
 from ..core.schema import Section
 from ..model.robot import Robot
 from .gains import design_gamma, design_lambda, implied_time_constants
-from .pi_params import AlarmPolicy, GainDesign, ObserverConfig, StreamPolicy, Uncertainty
+from .pi_params import (
+    AlarmPolicy,
+    GainDesign,
+    LimitPolicy,
+    ObserverConfig,
+    StreamPolicy,
+    Uncertainty,
+)
 from .projection import PROJECTIONS
 from .thresholds import THRESHOLDS
 
@@ -90,6 +97,7 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
     uncertainty = parse_uncertainty(unc, n, m)
     alarm = sec.section("alarm", required=False)
     stream = sec.section("stream", required=False)
+    limits = sec.section("joint_limits", required=False)
     cfg = ObserverConfig(
         Lambda=lam,
         Gamma=gamma,
@@ -109,8 +117,13 @@ def parse_observer(sec: Section, robot: Robot, q0: np.ndarray, dt: float) -> Obs
             plausibility=stream.number("plausibility", StreamPolicy.plausibility, positive=True),
             max_force=stream.number("max_force", StreamPolicy.max_force, positive=True),
         ),
+        limits=LimitPolicy(
+            enabled=limits.boolean("enabled", LimitPolicy.enabled),
+            margin=limits.number("margin", LimitPolicy.margin, nonneg=True),
+            hold=limits.number("hold", LimitPolicy.hold, nonneg=True),
+        ),
     )
-    for s in (unc, alarm, stream, sec):
+    for s in (unc, alarm, stream, limits, sec):
         s.done()
     return cfg
 

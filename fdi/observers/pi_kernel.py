@@ -25,11 +25,13 @@ import numpy as np
 from ..core.jit import kernel
 from ..core.linalg import matmul, norm2, solve
 from ..model.rigid_body import RigidBody, RigidBodyWork, Terms, difference, terms
+from .at_limit import at_joint_limit
 from .pi_discrete import discrete_coefficients, sampled_bound
 from .pi_params import (
     ACKED,
     ADAPTING,
     ALARM,
+    AT_LIMIT,
     DEAD_ZONE,
     DET_TIME,
     HAS_ACC,
@@ -135,6 +137,7 @@ def observer_step(
     T: Terms,
     t: float,
     dt: float,
+    q: np.ndarray,
     dq: np.ndarray,
     v: np.ndarray,
     tau: np.ndarray,
@@ -144,18 +147,22 @@ def observer_step(
 ) -> None:
     """One update at time t [s], the end of a period of dt [s].
 
-    T: the model terms at the state measured now (kept for the next period); dq (n,): the
+    T: the model terms at the state measured now (kept for the next period); q (nq,): the
+    configuration measured now; dq (n,): the
     tangent vector from the last sample's configuration to this one's; v (n,): measured
     velocity now; tau (n,): the torque applied over the period; f (m,): the force reading
     now. have_input: False on the first sample and after a re-synchronisation (nothing is
     integrated, only the state is taken). may_adapt: False while the contact diagnosis
     does not hold a sensor fault (``fdi.observers.momentum_kernel``): w is held, so that
-    nothing is learned from a contact. Results in S.out, S.w, S.scal, S.isolated.
+    nothing is learned from a contact. A sample at a joint limit is held the same way and
+    does not count toward the alarm (``fdi.observers.at_limit``). Results in S.out, S.w,
+    S.scal, S.isolated.
     """
     n = v.shape[0]
     m = f.shape[0]
     e = S.e
     adapting = False
+    held = at_joint_limit(P, S, t, q)
     if S.scal[HAS_PREV] != 0.0 and have_input:
         discrete_coefficients(P, S, dt)
         coef = S.coef
@@ -205,7 +212,7 @@ def observer_step(
         thr_dz = threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, e, r)
         thr_det = threshold_value(P.det_code, P.det_p, S.eps_det, S.direct, e, r)
         acked = S.scal[ACKED] != 0.0
-        if S.scal[ALARM] == 0.0 and t >= P.detection_start:
+        if S.scal[ALARM] == 0.0 and t >= P.detection_start and not held:
             # after an acknowledgement the residual sees only the part of a fault that w
             # does not explain: an estimate beyond the isolation level is a fault still
             # present, and detected again as one (docs/paper.md, the alarm policy)
@@ -220,7 +227,7 @@ def observer_step(
                 S.scal[DET_TIME] = t
         # dead zone (18) and the optional gate on detection (Section 4.3), which stays open
         # once an alarm was acknowledged: the estimate keeps following the fault
-        if may_adapt and r > thr_dz and (not P.gated or S.scal[ALARM] != 0.0 or acked):
+        if may_adapt and not held and r > thr_dz and (not P.gated or S.scal[ALARM] != 0.0 or acked):
             _adapt(P, S)
             adapting = True
         if S.scal[ALARM] != 0.0:
@@ -247,6 +254,7 @@ def observer_step(
     S.out[THRESHOLD] = thr_det
     S.out[DEAD_ZONE] = thr_dz
     S.out[ADAPTING] = 1.0 if adapting else 0.0
+    S.out[AT_LIMIT] = 1.0 if held else 0.0
 
 
 OK, NOT_FINITE, NOT_PD = 0, 1, 2  # what stream_step returns
@@ -287,7 +295,7 @@ def stream_step(
         resync_observer_state(S)
     if have_input:
         difference(rb, q_prev, q, dq)
-    observer_step(P, S, T, t, dt, dq, v, tau, f, have_input, may_adapt)
+    observer_step(P, S, T, t, dt, q, dq, v, tau, f, have_input, may_adapt)
     for i in range(q.shape[0]):
         q_prev[i] = q[i]
     return OK

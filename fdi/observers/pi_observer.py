@@ -42,9 +42,11 @@ from .pi_params import (
     ACKED,
     ADAPTING,
     ALARM,
+    AT_LIMIT,
     DEAD_ZONE,
     DET_TIME,
     DT_COEF,
+    LIMIT_T,
     OVER,
     RESIDUAL,
     THRESHOLD,
@@ -71,7 +73,9 @@ class Estimate(NamedTuple):
     False when the sample was not finite and was skipped (the state is untouched); gap:
     the period before this sample was longer than ``stream.max_gap`` and the observer
     re-synchronised on it; sensor_ok: False once ``stream.invalid_limit`` samples in a row
-    were invalid, until ``acknowledge``.
+    were invalid, until ``acknowledge``; at_limit: the sample was held for a joint at
+    or near its position limit (``observer.joint_limits``): no adaptation, no count
+    toward the alarm.
     """
 
     t: float
@@ -86,6 +90,7 @@ class Estimate(NamedTuple):
     valid: bool = True
     gap: bool = False
     sensor_ok: bool = True
+    at_limit: bool = False
 
 
 # the stream's own scalars in a saved state: (t_prev, t_seen, has_prev, invalid_run, sensor_ok)
@@ -117,7 +122,7 @@ class FaultObserver:
             raise FdiError(f"observer gains: Lambda = {cfg.Lambda.tolist()}, expected > 0 [1/s]")
         self.robot, self.cfg = robot, cfg
         self.n, self.m, self.nq = n, m, robot.nq
-        self.params = observer_params(cfg, n, m, robot.damping)
+        self.params = observer_params(cfg, n, m, robot.damping, robot.limits)
         self.state = new_observer_state(n, m)
         self._max_gap = float(cfg.stream.max_gap)
         self._invalid_limit = int(cfg.stream.invalid_limit)
@@ -276,7 +281,7 @@ class FaultObserver:
         check_state(
             saved,
             self.state_dict(),
-            {"state.scal": (DET_TIME, DT_COEF), "stream": (0, 1)},
+            {"state.scal": (DET_TIME, DT_COEF, LIMIT_T), "stream": (0, 1)},
         )
         t_prev, t_seen, has_prev, invalid_run, sensor_ok = (float(x) for x in saved["stream"])
         flags_ok = has_prev in (0.0, 1.0) and sensor_ok in (0.0, 1.0)
@@ -392,6 +397,7 @@ class FaultObserver:
             terms,
             t,
             dt,
+            self._q,
             self._dq,
             self._v,
             self._tau,
@@ -443,4 +449,5 @@ class FaultObserver:
             self._valid,
             self._gap,
             self._sensor_ok,
+            bool(out[AT_LIMIT] != 0.0 and self._valid),
         )

@@ -21,6 +21,7 @@ __all__ = [
     "ACKED",
     "ADAPTING",
     "ALARM",
+    "AT_LIMIT",
     "DEAD_ZONE",
     "DET_TIME",
     "OVER",
@@ -28,6 +29,7 @@ __all__ = [
     "THRESHOLD",
     "AlarmPolicy",
     "GainDesign",
+    "LimitPolicy",
     "ObserverConfig",
     "ObserverParams",
     "ObserverState",
@@ -86,6 +88,24 @@ class StreamPolicy:
 
 
 @record
+class LimitPolicy:
+    """What the observer does at a joint's position limit (docs/model.md, "Joint limits").
+
+    The stop's reaction is a joint torque the model does not have; J^T w would explain it
+    as a force at the wrist. So a sample with a joint within ``margin`` [rad or m] of a
+    URDF limit, or past it, and the ``hold`` [s] after the last such sample (the residual's
+    decay, about 5 / min lambda), is excluded from adaptation and from the detection test,
+    and flagged (``at_limit``). enabled: off by default, as measured (docs/model.md,
+    "Joint limits"): with the momentum observer on, the reaction is mostly not taken for
+    a sensor fault anyway, and holding freezes an estimate that had not converged.
+    """
+
+    enabled: bool = False
+    margin: float = 0.01
+    hold: float = 0.02
+
+
+@record
 class GainDesign:
     """How Lambda and Gamma were designed (``fdi.observers.gains``), so that a run from another
     posture designs them again there. None: the config gives that matrix itself.
@@ -112,6 +132,7 @@ class ObserverConfig:
     force_hold: how the force reading is taken over a period: 'zero_order' (the reading at
     the period's start) or 'first_order' (the mean of the readings at its two ends).
     stream: gaps and invalid samples of a real sensor (the simulator's samples have none).
+    limits: the samples at a joint's position limit.
     """
 
     Lambda: np.ndarray  # (2n,)
@@ -127,16 +148,19 @@ class ObserverConfig:
     alarm: AlarmPolicy
     design: GainDesign = GainDesign()
     stream: StreamPolicy = StreamPolicy()
+    limits: LimitPolicy = LimitPolicy()
 
 
 # scalars of ObserverState.scal
 # ACKED: an alarm was acknowledged since the last reset; from then on the estimate adapts
-# with the gate open and is itself evidence of a fault still present (``acknowledge``)
-HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN, ACKED = range(9)
+# with the gate open and is itself evidence of a fault still present (``acknowledge``);
+# LIMIT_T: the time of the last sample at a joint limit [s]
+HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN, ACKED, LIMIT_T = range(10)
 # rows of ObserverState.coef, each (2n,): the discrete coefficients at the period dt
 PHI, PSI, INT_D, RAMP_L, RAMP_K = range(5)
 # entries of ObserverState.out
-RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING = range(4)
+# AT_LIMIT: the sample was held for a joint limit (``LimitPolicy``)
+RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING, AT_LIMIT = range(5)
 
 
 class ObserverParams(NamedTuple):
@@ -162,6 +186,9 @@ class ObserverParams(NamedTuple):
     first_order_force: bool  # the force over a period is the mean of its end readings
     persistence: int  # samples in a row over the threshold that latch the alarm
     uses_bound: bool  # some threshold is built from the declared uncertainty
+    lim_lo: np.ndarray  # (nq,) a coordinate at or below this is at its limit; -inf: none
+    lim_hi: np.ndarray  # (nq,) at or above this
+    limit_hold: float  # [s] held after the last sample at a limit
 
 
 class ObserverState(NamedTuple):
@@ -181,9 +208,9 @@ class ObserverState(NamedTuple):
     fric_prev: np.ndarray  # (n,)
     acc_prev: np.ndarray  # (n,) the model acceleration over the previous period
     coef: np.ndarray  # (5, 2n) PHI, PSI, INT_D, RAMP_L, RAMP_K at the period DT_COEF
-    scal: np.ndarray  # (9,) HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN, PSI_MIN,
-    # ACKED
-    out: np.ndarray  # (4,) RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING of the last step
+    scal: np.ndarray  # (10,) HAS_PREV, HAS_ACC, ALARM, DET_TIME, OVER, DT_COEF, PHI_MIN,
+    # PSI_MIN, ACKED, LIMIT_T
+    out: np.ndarray  # (5,) RESIDUAL, THRESHOLD, DEAD_ZONE, ADAPTING, AT_LIMIT of the last step
     u: np.ndarray  # (n,) scratch from here on
     acc: np.ndarray  # (n,)
     d: np.ndarray  # (2n,) s_k - c_k
@@ -200,11 +227,21 @@ class ObserverState(NamedTuple):
     e_trial: np.ndarray  # (2n,)
 
 
-def observer_params(cfg: ObserverConfig, n: int, m: int, damping: np.ndarray) -> ObserverParams:
+def observer_params(
+    cfg: ObserverConfig,
+    n: int,
+    m: int,
+    damping: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+) -> ObserverParams:
     """The kernel's view of an observer config (fresh writable arrays: one array type);
-    damping (n,): the model's viscous friction, through which velocity noise acts."""
+    damping (n,): the model's viscous friction, through which velocity noise acts;
+    limits: the URDF's position limits (nq,), (nq,), infinite where a joint has none
+    (``Robot.limits``)."""
     unc = cfg.uncertainty
     delta = float(unc.mass_error)
+    lo, hi = (np.array(x, dtype=float) for x in limits)
+    margin = cfg.limits.margin if cfg.limits.enabled else -np.inf  # -inf: never at a limit
     return ObserverParams(
         lam=np.array(cfg.Lambda, dtype=float),
         gamma=np.array(cfg.Gamma, dtype=float),
@@ -226,6 +263,9 @@ def observer_params(cfg: ObserverConfig, n: int, m: int, damping: np.ndarray) ->
         first_order_force=cfg.force_hold == "first_order",
         persistence=int(cfg.alarm.persistence),
         uses_bound=bool(cfg.dead_zone.uses_bound or cfg.detection.uses_bound),
+        lim_lo=lo + margin,
+        lim_hi=hi - margin,
+        limit_hold=float(cfg.limits.hold),
     )
 
 
@@ -246,8 +286,8 @@ def new_observer_state(n: int, m: int) -> ObserverState:
         fric_prev=z(n),
         acc_prev=z(n),
         coef=z((5, 2 * n)),
-        scal=z(9),
-        out=z(4),
+        scal=z(10),
+        out=z(5),
         u=z(n),
         acc=z(n),
         d=z(2 * n),
@@ -273,6 +313,7 @@ def reset_observer_state(s: ObserverState) -> None:
         a[...] = 0.0
     s.scal[DET_TIME] = np.nan
     s.scal[DT_COEF] = np.nan
+    s.scal[LIMIT_T] = -np.inf
 
 
 @kernel

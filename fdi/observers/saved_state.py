@@ -61,7 +61,8 @@ def check_state(
 ) -> None:
     """Refuse a state that is not of this observer or holds impossible values. expected:
     the observer's own ``state_dict``; may_be_nan: the entries of an array that are NaN
-    when the observer has not yet seen what fills them (a detection time, say)."""
+    (or infinite) when the observer has not yet seen what fills them (a detection time,
+    the last sample at a joint limit)."""
     missing = sorted(set(expected) - set(saved))
     if missing:
         raise FdiError(f"load_state_dict: missing {', '.join(missing)}")

@@ -55,7 +55,15 @@ from ..observers.momentum_params import (
 from ..observers.pi_config import observer_alone, observer_period
 from ..observers.pi_kernel import NOT_FINITE, NOT_PD
 from ..observers.pi_observer import FaultObserver
-from ..observers.pi_params import ADAPTING, ALARM, DET_TIME, RESIDUAL, THRESHOLD, ObserverConfig
+from ..observers.pi_params import (
+    ADAPTING,
+    ALARM,
+    AT_LIMIT,
+    DET_TIME,
+    RESIDUAL,
+    THRESHOLD,
+    ObserverConfig,
+)
 from ..observers.samples import SampleIntake
 from .step import ACCOMMODATED, NEW_BREACH, PipelineParams, PipelineState, pipeline_step
 
@@ -75,7 +83,8 @@ class DiagnoserOutput(NamedTuple):
     at this sample; corrected (m,): the force for the impedance filter, f less the
     estimate subtracted; corrected_feedforward (m,): the force for J^T f of Eq. (9);
     declarations_ok: every declaration held so far (force rate, F/T noise, velocity
-    noise; ``declarations()`` has the numbers); valid, gap, sensor_ok: as ``Estimate``.
+    noise; ``declarations()`` has the numbers); valid, gap, sensor_ok, at_limit: as
+    ``Estimate``.
     """
 
     t: float
@@ -96,6 +105,7 @@ class DiagnoserOutput(NamedTuple):
     valid: bool = True
     gap: bool = False
     sensor_ok: bool = True
+    at_limit: bool = False
 
 
 class Diagnoser:
@@ -318,6 +328,7 @@ class Diagnoser:
             self._valid,
             self._gap,
             self._sensor_ok,
+            bool(o.out[AT_LIMIT] != 0.0 and self._valid),
         )
 
     def _declared(self) -> tuple[DeclarationParams, DeclarationState]:

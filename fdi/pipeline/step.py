@@ -129,7 +129,7 @@ def pipeline_step(
         may_adapt = S.momentum.scal[INSTANT] == SENSOR_FAULT
         allowed = S.momentum.scal[CONFIRMED] != 0.0
     obs = S.observer
-    observer_step(P.observer, obs, T, t, dt, S.dq, v, tau, f, have_input, may_adapt)
+    observer_step(P.observer, obs, T, t, dt, q, S.dq, v, tau, f, have_input, may_adapt)
     if not P.momentum.enabled:
         event = obs.out[RESIDUAL] > obs.out[THRESHOLD]
         D = S.declarations

@@ -106,9 +106,11 @@ def run_warnings(cfg: Config, robot: Robot, results: Mapping[str, RunResult]) ->
             )
     for name, r in results.items():
         if r.summary.joint_limit_violations:
+            stops = "on its stops" if cfg.plant.joint_limits else "past them (no stops)"
             out.append(
-                f"{name}: the joints left their limits in {r.summary.joint_limit_violations} "
-                "samples (joint_limit_violations)"
+                f"{name}: a joint reached its position limit in "
+                f"{r.summary.joint_limit_violations} samples, {stops} (joint_limit_violations; "
+                "the observer holds its estimate there, docs/model.md)"
             )
     proj = cfg.observer.projection
     if isinstance(proj, Box):

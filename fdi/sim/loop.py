@@ -44,6 +44,7 @@ from ..observers.pi_kernel import observer_step
 from ..observers.pi_params import (
     ADAPTING,
     ALARM,
+    AT_LIMIT,
     DEAD_ZONE,
     RESIDUAL,
     THRESHOLD,
@@ -182,6 +183,7 @@ def control_step(
             T,
             t,
             period,
+            q,
             dq,
             v_meas,
             S.tau_prev,
@@ -247,6 +249,7 @@ def control_step(
         row[c[S_.ALARM]] = 1.0 if alarm else 0.0
         row[c[S_.EXCEED]] = 1.0 if out[RESIDUAL] > out[THRESHOLD] else 0.0
         row[c[S_.ADAPTING]] = out[ADAPTING]
+        row[c[S_.AT_LIMIT]] = out[AT_LIMIT]
         row[c[S_.SINGULAR]] = 1.0 if singular else 0.0
         row[c[S_.ACCOMMODATING]] = 1.0 if on else 0.0
         row[c[S_.MOMENTUM_RATIO]] = mo.scal[RATIO]

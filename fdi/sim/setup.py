@@ -22,6 +22,7 @@ from ..observers.momentum_params import momentum_params, new_momentum_state
 from ..observers.pi_params import ObserverConfig, Uncertainty, new_observer_state, observer_params
 from ..world.contact import contact_params
 from ..world.faults import Bias
+from ..world.joint_limits import joint_stops, no_stops
 from ..world.plant import new_plant_work, plant_params, plant_stiffness
 from .experiment import Config
 from .loop import LoopParams, LoopState
@@ -122,7 +123,7 @@ def build_run(
         traj_p=np.array(cfg.trajectory.params(T0.p, T0.R, robot.rotations), dtype=float),
         force_noise_std=force_std,
         velocity_noise_std=vel_std,
-        observers=tuple(observer_params(o, n, m, robot.damping) for o in observers),
+        observers=tuple(observer_params(o, n, m, robot.damping, robot.limits) for o in observers),
         momentum=momentum,
         ctrl=ctrl,
         accommodation=accommodation_params(cfg.accommodation, scenario == "accommodated"),
@@ -174,6 +175,8 @@ def build_run(
             "joint, or shorten dt"
         )
     too_few = 0 < cfg.plant.substeps < stiff.substeps and not ideal
+    substeps = cfg.plant.substeps or stiff.substeps
+    stops = joint_stops(plant_robot, q0, dt / substeps) if cfg.plant.joint_limits else no_stops(n)
     run = Run(
         rb=rb,
         work=new_work(rb) if compiled and rb is not None else None,
@@ -187,6 +190,7 @@ def build_run(
             ideal,
             stiff.substeps,
             contact_params(cfg.contact, plant_robot),
+            stops,
         ),
         plant_work=new_plant_work(nq, n, m),
         params=params,

@@ -14,6 +14,7 @@ from ..core.jit import as_array
 from ..model.robot import Robot
 from .contact import contact_force
 from .interaction import interaction_force
+from .joint_limits import limit_torque
 from .plant import PlantParams, friction_torque
 
 __all__ = ["Plant"]
@@ -54,6 +55,7 @@ class Plant:
         friction_torque(self.params, as_array(v), self._fric)
         total = tau - J.T @ self._f
         total -= self._fric
+        limit_torque(self.params.stops, as_array(q), as_array(v), total)
         if contact_force(self.params.contact, t, self._scratch, self._fc):
             total += self.contact_torque(q, self._fc)
         return pin.aba(r.model, r.data, q, v, total).copy()

@@ -2,13 +2,14 @@
 
 It is the nominal URDF with, on top: Coulomb friction that opposes motion (the paper's
 uncertainty, Section 5.1, with the physical sign), an optional uniform mass/inertia scaling
-(a parameter error), and the interaction force. It is integrated with classical RK4
+(a parameter error), the URDF's position limits as stiff stops (``fdi.world.joint_limits``)
+and the interaction force. It is integrated with classical RK4
 substeps inside each control period, the torque held (zero-order hold), configurations
 advanced on the joint manifold so that continuous joints stay on it.
 
 ``plant_step`` is compiled over the rigid-body kernel; ``fdi.world.pinocchio_plant.Plant``
 integrates the same equations over Pinocchio's ``aba``, the reference this one is tested
-against. They share the friction and the interaction force kernels below.
+against. They share the friction, the stops and the interaction force kernels.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from ..model.robot import Robot
 from ..model.stiffness import Stiffness, stiffness
 from .contact import ContactParams, contact_force, no_contact
 from .interaction import interaction_force
+from .joint_limits import JointStops, limit_torque, no_stops
 
 if TYPE_CHECKING:
     from ..core.schema import Section
@@ -61,6 +63,8 @@ class PlantConfig:
     velocity_noise_std: white noise on the measured joint velocity, (n,) [rad/s].
     substeps: RK4 substeps per control period; 0 for 'auto' (from ``fdi.model.stiffness.stiffness``
         at the initial posture).
+    joint_limits: the URDF's position limits act as stops (``fdi.world.joint_limits``);
+        False lets the joints pass them, as before the stops existed.
     """
 
     coulomb_positive: np.ndarray  # (n,)
@@ -70,6 +74,7 @@ class PlantConfig:
     force_noise_std: np.ndarray  # (m,)
     velocity_noise_std: np.ndarray  # (n,)
     substeps: int
+    joint_limits: bool = True
 
     @classmethod
     def parse(cls, sec: Section, n: int, m: int) -> PlantConfig:
@@ -90,6 +95,7 @@ class PlantConfig:
             substeps=0
             if sec.raw("substeps", 1) == "auto"
             else sec.integer("substeps", 1, minimum=1),
+            joint_limits=sec.boolean("joint_limits", True),
         )
         check_substeps(plant.substeps, sec.key("substeps"))
         c.done()
@@ -100,7 +106,7 @@ class PlantConfig:
 class PlantParams(NamedTuple):
     """Friction of the true arm: F v + (mean + half s) s, s = tanh(v / v_c), which tends to
     +f_pos for v >> v_c and -f_neg for v << -v_c (mean and half the difference of the
-    two magnitudes), and the RK4 substeps per period."""
+    two magnitudes), the RK4 substeps per period, and the joints' stops."""
 
     damping: np.ndarray  # (n,) viscous F [N m s/rad]
     mean: np.ndarray  # (n,) [N m]
@@ -109,6 +115,7 @@ class PlantParams(NamedTuple):
     coulomb: bool
     substeps: int
     contact: ContactParams  # a person touching the arm away from the sensor (fdi.world.contact)
+    stops: JointStops  # the position limits (fdi.world.joint_limits)
 
 
 class PlantWork(NamedTuple):
@@ -144,10 +151,12 @@ def plant_params(
     ideal: bool = False,
     substeps: int | None = None,
     contact: ContactParams | None = None,
+    stops: JointStops | None = None,
 ) -> PlantParams:
     """ideal drops the Coulomb friction (the mass error is dropped by the caller's model);
     substeps: the RK4 substeps when the config says ``auto``; contact: its kernels' view
-    (``fdi.world.contact.contact_params``), none by default."""
+    (``fdi.world.contact.contact_params``), none by default; stops: the joints' limits
+    (``fdi.world.joint_limits.joint_stops``), none by default."""
     n = len(damping)
     fpos = np.zeros(n) if ideal else np.array(cfg.coulomb_positive, dtype=float)
     fneg = np.zeros(n) if ideal else np.array(cfg.coulomb_negative, dtype=float)
@@ -162,6 +171,7 @@ def plant_params(
         bool(fpos.any() or fneg.any()),
         int(sub),
         contact if contact is not None else no_contact(),
+        stops if stops is not None else no_stops(n),
     )
 
 
@@ -230,6 +240,7 @@ def _acceleration(
         for i in range(m):
             s -= T.J[i, j] * W.f[i]
         W.total[j] = s - W.fric[j]
+    limit_torque(P.stops, q, v, W.total)
     if contact_force(P.contact, t, W.scratch, W.fc):
         point_force_torque(rb, w, P.contact.joint, P.contact.point, W.fc, W.total)
     return forward_dynamics(rb, w, v, W.total, T, out)
