@@ -149,13 +149,13 @@ def observer_step(
 
     T: the model terms at the state measured now (kept for the next period); q (nq,): the
     configuration measured now; dq (n,): the tangent vector from the last sample's
-    configuration to this one's; v (n,): measured velocity now; tau (n,): the torque
-    applied over the period; f (m,): the force reading now. have_input: False on the first sample and after a re-synchronisation (nothing is
-    integrated, only the state is taken). may_adapt: False while the contact diagnosis
-    does not hold a sensor fault (``fdi.observers.momentum_kernel``): w is held, so that
-    nothing is learned from a contact. A sample at a joint limit is held the same way and
-    does not count toward the alarm (``fdi.observers.at_limit``). Results in S.out, S.w,
-    S.scal, S.isolated.
+    configuration to this one's; v (n,): measured velocity now; tau (n,): the torque applied
+    over the period; f (m,): the force reading now. have_input: False on the first sample
+    and after a re-synchronisation (nothing is integrated, only the state is taken).
+    may_adapt: False while the contact diagnosis does not hold a sensor fault
+    (``fdi.observers.momentum_kernel``): w is held, so that nothing is learned from a
+    contact. A sample at a joint limit is held the same way and does not count toward the
+    alarm (``fdi.observers.at_limit``). Results in S.out, S.w, S.scal, S.isolated.
     """
     n = v.shape[0]
     m = f.shape[0]
