@@ -30,7 +30,8 @@ def arm():
 def test_the_stops_are_critically_damped_at_a_fifth_of_rk4s_limit(arm):
     _, robot, q0, L = arm
     lo, hi = robot.limits
-    assert_close(L.lower, lo, rtol=0, atol=0) and assert_close(L.upper, hi, rtol=0, atol=0)
+    assert_close(L.lower, lo, rtol=0, atol=0)
+    assert_close(L.upper, hi, rtol=0, atol=0)
     inertia = 1.0 / np.diag(np.linalg.inv(robot.mass_matrix(q0)))
     omega = OMEGA_STEP / 1.0e-3
     assert_close(L.stiffness, inertia * omega**2, rtol=1e-14, atol=0)

@@ -24,7 +24,7 @@ __all__ = ["at_joint_limit"]
 def at_joint_limit(P: ObserverParams, S: ObserverState, t: float, q: np.ndarray) -> bool:
     """True if the sample at t [s] with configuration q (nq,) is held: a coordinate at or
     beyond its limit less the margin, now or within ``limit_hold`` before t."""
-    for i in range(q.shape[0]):
+    for i in range(P.lim_lo.shape[0]):  # none when the hold is off
         if q[i] <= P.lim_lo[i] or q[i] >= P.lim_hi[i]:
             S.scal[LIMIT_T] = t
             return True

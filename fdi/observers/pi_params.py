@@ -187,7 +187,7 @@ class ObserverParams(NamedTuple):
     persistence: int  # samples in a row over the threshold that latch the alarm
     uses_bound: bool  # some threshold is built from the declared uncertainty
     lim_lo: np.ndarray  # (nq,) a coordinate at or below this is at its limit; -inf: none
-    lim_hi: np.ndarray  # (nq,) at or above this
+    lim_hi: np.ndarray  # (nq,) at or above this; both (0,) when the hold is off
     limit_hold: float  # [s] held after the last sample at a limit
 
 
@@ -241,7 +241,9 @@ def observer_params(
     unc = cfg.uncertainty
     delta = float(unc.mass_error)
     lo, hi = (np.array(x, dtype=float) for x in limits)
-    margin = cfg.limits.margin if cfg.limits.enabled else -np.inf  # -inf: never at a limit
+    if not cfg.limits.enabled:  # nothing to watch: the kernel's loop has no entry
+        lo, hi = np.zeros(0), np.zeros(0)
+    margin = cfg.limits.margin
     return ObserverParams(
         lam=np.array(cfg.Lambda, dtype=float),
         gamma=np.array(cfg.Gamma, dtype=float),

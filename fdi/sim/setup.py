@@ -22,7 +22,7 @@ from ..observers.momentum_params import momentum_params, new_momentum_state
 from ..observers.pi_params import ObserverConfig, Uncertainty, new_observer_state, observer_params
 from ..world.contact import contact_params
 from ..world.faults import Bias
-from ..world.joint_limits import joint_stops, no_stops
+from ..world.joint_limits import joint_stops
 from ..world.plant import new_plant_work, plant_params, plant_stiffness
 from .experiment import Config
 from .loop import LoopParams, LoopState
@@ -175,8 +175,15 @@ def build_run(
             "joint, or shorten dt"
         )
     too_few = 0 < cfg.plant.substeps < stiff.substeps and not ideal
-    substeps = cfg.plant.substeps or stiff.substeps
-    stops = joint_stops(plant_robot, q0, dt / substeps) if cfg.plant.joint_limits else no_stops(n)
+    plant = plant_params(
+        cfg.plant,
+        plant_robot.damping,
+        ideal,
+        stiff.substeps,
+        contact_params(cfg.contact, plant_robot),
+    )
+    if cfg.plant.joint_limits:  # the stops are as stiff as the plant's own step allows
+        plant = plant._replace(stops=joint_stops(plant_robot, q0, dt / plant.substeps))
     run = Run(
         rb=rb,
         work=new_work(rb) if compiled and rb is not None else None,
@@ -184,14 +191,7 @@ def build_run(
         rb_plant=rbp,
         work_plant=new_work(rbp) if compiled and rbp is not None else None,
         terms_plant=new_terms(n, m),
-        plant=plant_params(
-            cfg.plant,
-            plant_robot.damping,
-            ideal,
-            stiff.substeps,
-            contact_params(cfg.contact, plant_robot),
-            stops,
-        ),
+        plant=plant,
         plant_work=new_plant_work(nq, n, m),
         params=params,
         state=state,
