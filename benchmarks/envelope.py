@@ -1,6 +1,6 @@
 """Healthy runs over an operating envelope: does the sampled-data bound hold?
 
-    python benchmarks/envelope.py [--runs 200] [--horizon 2.0] [configs ...]
+    python benchmarks/envelope.py [--runs 200] [--horizon 2.0] [--plant mujoco] [configs ...]
 
 For each config: --runs healthy runs, each from its own posture across the workspace (2-DOF
 arm: q1 in [-1, 1], |q2| in [0.4, 2.6] rad; other arms: within their limits, 0.3 rad in,
@@ -10,6 +10,8 @@ amplitude A (the config's own amplitude) capped by L, and a spring-damper hand, 
 mass error on a third of the runs (declared to the observer). Reported: false alarms, the
 largest residual/threshold before any fault, and the largest force rate seen. The worst
 runs are run again at dt = 0.1 ms, near the continuous observer, for the bound's slack.
+``--plant mujoco``: MuJoCo integrates the arm and its F/T sensor reads the force
+(``plant.engine: mujoco``, the ``mujoco`` extra).
 """
 
 from __future__ import annotations
@@ -90,7 +92,9 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=200)
     ap.add_argument("--horizon", type=float, default=2.0)
     ap.add_argument("--set", action="append", default=[], help="override every config")
+    ap.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio")
     args = ap.parse_args()
+    args.set.append(f"plant.engine={args.plant}")
     paths = [Path(p) for p in args.configs] or [
         ROOT / "configs" / f"{n}.yaml" for n in ("reyes_kelly", "panda", "ur5", "kinova", "z1")
     ]

@@ -1,10 +1,12 @@
 """The diagnosis on a plant fdi did not write: MuJoCo, in a 1 kHz loop (docs/contact.md).
 
 The arm of a shipped config (by default Panda) is handed to MuJoCo from Pinocchio's model
-of its URDF: each joint's placement, axis and link inertia, exact (no mass error), with
-the config's Coulomb friction as MuJoCo's joint ``frictionloss`` (its own constraint
-model, which fdi's observers do not know) and the URDF's damping. MuJoCo integrates it
-(RK4, two steps per period) with its own dynamics and Jacobians. fdi's
+of its URDF by ``fdi.world.mujoco_model.mjcf`` (the MJCF of ``plant.engine: mujoco``):
+each joint's placement, axis and link inertia, exact (no mass error), with the config's
+Coulomb friction as MuJoCo's joint ``frictionloss`` (its own constraint model, which fdi's
+observers do not know) and the URDF's damping. Unlike ``plant.engine: mujoco``, this loop
+is the online one: ``fdi.Diagnoser`` on the raw reading, as an integrator would call it.
+MuJoCo integrates the arm (RK4, two steps per period) with its own dynamics and Jacobians. fdi's
 ``Diagnoser`` (the momentum observer first, the PI estimate learning only what it
 explains, subtracted once a sensor fault is confirmed) and ``ImpedanceController.update``
 run in the loop as an integrator would run them (docs/integrators.md).
@@ -14,7 +16,7 @@ config's bias; a push on every link the sensor does not see (30 N downward, 3 cm
 link's origin, for 0.4 s), the sensor's own link included; 15, 30 and 60 N downward on
 the link before the sensor's; a 100 N impact at the tool for 20 ms. Printed per run: the
 first diagnosis held, its time, the final one, the link named, the PI observer's alarm
-and what it learned. Needs ``pip install mujoco`` (not a dependency of fdi).
+and what it learned. Needs the ``mujoco`` extra (``pip install ".[mujoco]"``).
 
     python mujoco_check.py [--arm panda]
 """
@@ -28,80 +30,35 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import pinocchio as pin
 
 import fdi
 from fdi.observers.momentum_params import contact_candidates, link_name
+from fdi.world.mujoco_model import mjcf as model_mjcf
+from fdi.world.mujoco_model import model_agreement
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 DT, SUB = 1.0e-3, 2  # the control period [s], MuJoCo steps in it
 ONSET, AFTER, PUSH = 1.0, 0.8, 0.4  # [s]
 
 
-def _axis(joint: pin.JointModel) -> np.ndarray:
-    name = joint.shortname()
-    if name.endswith(("RX", "RY", "RZ")):
-        return np.eye(3)["XYZ".index(name[-1])]
-    if "RevoluteUnaligned" in name:
-        return np.asarray(joint.extract().axis, dtype=float)
-    raise SystemExit(f"mujoco_check: joint type {name} is not handled (revolute only)")
-
-
 def mjcf(robot: fdi.Robot, coulomb: np.ndarray, limits: bool = False) -> str:
-    """MuJoCo's model of the arm: one body per joint, nested as Pinocchio's tree; limits:
-    the URDF's position limits as MuJoCo's joint limits (its soft constraint, default
-    solref and solimp)."""
-    model = robot.model
-    lo, hi = robot.limits
-    children: dict[int, list[int]] = {}
-    for j in range(1, model.njoints):
-        children.setdefault(model.parents[j], []).append(j)
-
-    def body(j: int) -> str:
-        X, inertia = model.jointPlacements[j], model.inertias[j]
-        quat = pin.Quaternion(X.rotation)
-        full = inertia.inertia  # about the centre of mass, in the joint's frame
-        fi = " ".join(
-            f"{full[a, b]:.9g}" for a, b in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
-        )
-        iv = model.joints[j].idx_v
-        inner = "".join(body(c) for c in children.get(j, []))
-        axis = " ".join(f"{a:g}" for a in _axis(model.joints[j]))
-        iq = model.joints[j].idx_q
-        bounded = limits and np.isfinite(lo[iq]) and np.isfinite(hi[iq])
-        stop = f'limited="true" range="{lo[iq]:.9g} {hi[iq]:.9g}" ' if bounded else ""
-        return (
-            f'<body name="j{j}" pos="{" ".join(f"{x:.9g}" for x in X.translation)}" '
-            f'quat="{quat.w:.12g} {quat.x:.12g} {quat.y:.12g} {quat.z:.12g}">'
-            f'<joint name="q{j}" type="hinge" axis="{axis}" {stop}'
-            f'damping="{robot.damping[iv]:.9g}" frictionloss="{coulomb[iv]:.9g}"/>'
-            f'<inertial pos="{" ".join(f"{x:.9g}" for x in inertia.lever)}" '
-            f'mass="{max(inertia.mass, 1e-6):.9g}" fullinertia="{fi}"/>{inner}</body>'
-        )
-
-    g = " ".join(f"{x:g}" for x in model.gravity.linear)
-    return (
-        '<mujoco><compiler angle="radian"/>'
-        f'<option timestep="{DT / SUB}" gravity="{g}" integrator="RK4"/>'
-        f"<worldbody>{''.join(body(c) for c in children.get(0, []))}</worldbody></mujoco>"
+    """MuJoCo's model of the arm, as ``plant.engine: mujoco`` writes it
+    (``fdi.world.mujoco_model``); limits: the URDF's position limits as MuJoCo's."""
+    n = robot.nv
+    return model_mjcf(
+        robot, timestep=DT / SUB, frictionloss=coulomb, armature=np.zeros(n), limits=limits
     )
 
 
 def agreement(arm: str) -> str:
-    """MuJoCo's mass matrix and gravity torque against Pinocchio's at the initial posture:
-    the model handed over is the URDF's arm."""
-    cfg = fdi.load_config(CONFIGS / f"{arm}.yaml")
-    robot = cfg.robot.build()
-    mm = mujoco.MjModel.from_xml_string(mjcf(robot, np.zeros(robot.nv)))
-    md = mujoco.MjData(mm)
-    md.qpos[:] = np.array(cfg.simulation.q0, dtype=float)
-    mujoco.mj_forward(mm, md)
-    M = np.zeros((mm.nv, mm.nv))
-    mujoco.mj_fullM(mm, md, M)
-    T = robot.terms(md.qpos.copy(), np.zeros(robot.nv))
-    dM = np.abs(M - T.M).max() / np.abs(T.M).max()
-    dg = np.abs(md.qfrc_bias - T.g).max() / np.abs(T.g).max()
-    return f"M within {dM:.1e} and g within {dg:.1e} of Pinocchio's (relative, max)"
+    """MuJoCo's M, g and C v against Pinocchio's at 10 random states: the model handed over
+    is the URDF's arm."""
+    robot = fdi.load_config(CONFIGS / f"{arm}.yaml").robot.build()
+    a = model_agreement(robot, mjcf(robot, np.zeros(robot.nv)))
+    return (
+        f"M within {a.mass:.1e}, g within {a.gravity:.1e} and C v within {a.coriolis:.1e} of "
+        f"Pinocchio's (relative, max over {a.states} random states)"
+    )
 
 
 def run(arm: str, name: str, over: dict, extra: tuple[str, ...] = ()) -> dict:

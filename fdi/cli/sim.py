@@ -14,6 +14,7 @@ from ..core.series import column_names
 from ..io.atomic import write_csv, write_json, write_npz
 from ..io.run_folder import RunFolder, deferred_signals
 from ..sim.names import ENGINES, SCENARIOS
+from ..world.names import PLANT_ENGINES
 
 if TYPE_CHECKING:  # the heavy layers load when a run starts, not for --help
     from ..model.robot import Robot
@@ -64,6 +65,12 @@ def _parser() -> argparse.ArgumentParser:
         choices=ENGINES,
         default="compiled",
         help="compiled (numba, the default) or reference (Pinocchio in Python)",
+    )
+    p.add_argument(
+        "--plant",
+        choices=PLANT_ENGINES,
+        help="who integrates the true arm, overriding the config's plant.engine: pinocchio "
+        "(fdi's own plant) or mujoco (MuJoCo, with its wrist F/T sensor; the mujoco extra)",
     )
     p.add_argument("--version", action="version", version=f"fdi {__version__}")
     return p
@@ -130,6 +137,7 @@ def _simulate_into(
         "fdi_version": __version__,
         "ideal": bool(args.ideal),
         "overrides": list(args.set),
+        "plant_engine": cfg.plant.engine,  # who integrated the true arm (--plant or the config)
         "completed": False,
         "files": [],  # exactly the files of this run, summary.json aside
         "scenarios": {},
@@ -223,7 +231,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     def go() -> int:
         from ..config.experiment import load_config  # the heavy layers, once a run starts
 
-        return run(load_config(args.robot, args.set), args)
+        plant = [f"plant.engine={args.plant}"] if args.plant else []
+        return run(load_config(args.robot, [*args.set, *plant]), args)
 
     return guarded("fdi-sim", go)
 

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..core.schema import Section
-from ..model.robot import Robot
+from ..model.robot import Robot, frame_id
 from ..model.sensor import TASK_FRAME, SensorConfig, SensorModel
 from ..observers.momentum_observer import ContactObserver
 from ..observers.momentum_params import MomentumConfig, parse_momentum
@@ -149,7 +149,7 @@ def _best_rotation(
         return None
     idx = [list(robot.rows).index(r) for r in (0, 1, 2)]
     model = robot.model
-    fid = model.getFrameId(cfg.frame)
+    fid = frame_id(model, cfg.frame)
     data = model.createData()
     sign = -1.0 if cfg.reports == "wrench_on_sensor" else 1.0
     U, Y = [], []

@@ -23,7 +23,7 @@ from ..core.kinds import Dims
 from . import rigid_body
 from .rigid_body import RigidBody, Terms
 
-__all__ = ["AXIS_NAMES", "Robot", "Terms", "default_ee_frame", "parse_task"]
+__all__ = ["AXIS_NAMES", "Robot", "Terms", "default_ee_frame", "frame_id", "parse_task"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _LINEAR = {"x": 0, "y": 1, "z": 2}
@@ -51,7 +51,7 @@ def parse_task(task: str) -> tuple[int, ...]:
     return tuple(_LINEAR[a] for a in linear) + tuple(_ANGULAR[a] for a in angular)
 
 
-def _frame_id(model: pin.Model, name: str) -> int:
+def frame_id(model: pin.Model, name: str) -> int:
     """The id of frame ``name``; when several frames share it (a fixed joint and its child
     link, as in Z1's URDF), the body frame, else the first."""
     ids = [i for i, f in enumerate(model.frames) if f.name == name]
@@ -104,7 +104,7 @@ class Robot:
         self.name = name or model.name
         self.ee_frame = ee_frame
         self.task = task
-        self.frame_id = _frame_id(model, ee_frame)
+        self.frame_id = frame_id(model, ee_frame)
         self.rows = rows
         self.nq: int = model.nq  # size of a configuration
         self.nv: int = model.nv  # size of a velocity

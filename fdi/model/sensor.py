@@ -31,7 +31,7 @@ import pinocchio as pin
 from ..core.errors import ConfigError, ModelError
 from ..core.frozen import record
 from ..core.jit import as_array, kernel
-from .robot import Robot
+from .robot import Robot, frame_id
 
 if TYPE_CHECKING:
     from ..core.schema import Section
@@ -183,7 +183,7 @@ def sensor_params(robot: Robot, cfg: SensorConfig) -> SensorParams:
             rows,
             np.zeros((4, 3)),
         )
-    frame = robot.model.frames[robot.model.getFrameId(cfg.frame)]
+    frame = robot.model.frames[frame_id(robot.model, cfg.frame)]
     return SensorParams(
         False,
         int(frame.parentJoint),
@@ -239,7 +239,7 @@ class SensorModel:
             return f.copy()
         model, data, cfg = self.robot.model, self._data, self.cfg
         pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
-        S = data.oMf[model.getFrameId(cfg.frame)]
+        S = data.oMf[frame_id(model, cfg.frame)]
         E = data.oMf[self.robot.frame_id]
         wrench = np.zeros(6)
         wrench[list(self.robot.rows)] = f

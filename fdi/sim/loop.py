@@ -7,7 +7,8 @@ who computes the terms and integrates the plant: the compiled rigid-body kernel 
 Pinocchio.
 
 Each period k, at t = k dt (``sample_time``):
-1. sense: the interaction force on the true state, the sensor's reading (noise, fault);
+1. sense: the interaction force on the true state (or what the plant's own F/T sensor
+   read, ``LoopParams.sensed``), the sensor's reading (noise, fault);
 2. diagnose: every observer takes this sample (observer 0 is the active one, the others
    are passive: they are computed and recorded, never acted on), and the momentum
    observer, when configured, tells a sensor fault from a contact;
@@ -68,6 +69,7 @@ class LoopParams(NamedTuple):
     force_code: int  # interaction kind and parameters
     force_p: np.ndarray
     force_state: bool  # the interaction reads the end-effector state
+    sensed: bool  # the engine's plant wrote f_true (its F/T sensor): not computed here
     fault_code: int  # fault kind and parameters
     fault_p: np.ndarray
     traj_code: int  # trajectory kind and parameters
@@ -145,13 +147,14 @@ def control_step(
     n = v.shape[0]
     J = T.J
     # 1. sense: the interaction force on the true state, and what the sensor reads
-    if P.force_state:
-        for i in range(m):
-            s = 0.0
-            for j in range(n):
-                s += J[i, j] * v[j]
-            S.dp_true[i] = s
-    interaction_force(P.force_code, P.force_p, t, T.p, S.dp_true, S.f_true)
+    if not P.sensed:  # else the plant's own F/T sensor wrote it (the MuJoCo engine)
+        if P.force_state:
+            for i in range(m):
+                s = 0.0
+                for j in range(n):
+                    s += J[i, j] * v[j]
+                S.dp_true[i] = s
+        interaction_force(P.force_code, P.force_p, t, T.p, S.dp_true, S.f_true)
     noisy = force_noise.shape[0] > 0
     for i in range(m):
         S.f_sensor[i] = S.f_true[i] + (P.force_noise_std[i] * force_noise[k, i] if noisy else 0.0)

@@ -5,7 +5,8 @@ Scenarios: 'healthy' (no fault), 'fault' (the sensor fault, no accommodation) an
 observer runs in all three. ``fdi.sim.setup.build_run`` turns a config and a scenario
 into the arrays of one run; ``simulate`` advances it with the compiled engine
 (``fdi.sim.compiled_engine``, the default) or the Pinocchio engine
-(``fdi.sim.pinocchio_engine``: Pinocchio, in Python).
+(``fdi.sim.pinocchio_engine``: Pinocchio, in Python); with ``plant.engine: mujoco``,
+the MuJoCo engine (``fdi.sim.mujoco_engine``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from .checks import failure, warn_substeps
 from .compiled_engine import advance
 from .experiment import Config
 from .metrics import Summary
+from .mujoco_engine import advance_mujoco, mujoco_plant
 from .pinocchio_engine import advance_reference
 from .run import OK, ObserverOutcome, Run, RunResult, RunSetup
 from .setup import ENGINES, SCENARIOS, build_run
@@ -53,13 +55,16 @@ def execute(setup: RunSetup) -> bool:
     R = setup.run
     steps = R.params.steps
     plant = Plant(setup.plant_robot, R.plant) if setup.engine == "reference" else None
+    mujoco = mujoco_plant(setup) if setup.engine == "mujoco" else None
     if plant is None:
         advance(R, int(R.status[0]))  # compiles (or loads the cache) outside the timing
     start = time.perf_counter()
     try:
         while int(R.status[0]) < steps and R.status[1] == OK:
             k_end = min(int(R.status[0]) + CHUNK, steps)
-            if plant is None:
+            if mujoco is not None:
+                advance_mujoco(R, k_end, mujoco)
+            elif plant is None:
                 advance(R, k_end)
             else:
                 advance_reference(R, k_end, setup.robot, plant)

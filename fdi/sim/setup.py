@@ -51,11 +51,24 @@ def ideal_observer(obs: ObserverConfig, n: int, m: int) -> ObserverConfig:
     return dataclasses.replace(obs, uncertainty=ideal)
 
 
-def choose_engine(engine: str, robot: Robot) -> str:
+def choose_engine(engine: str, robot: Robot, plant: str = "pinocchio") -> str:
     """The engine that will run: the compiled one falls back to the reference engine, and
-    says so in one line, for joints the compiled kernels do not handle."""
+    says so in one line, for joints the compiled kernels do not handle; with
+    ``plant.engine: mujoco``, the MuJoCo engine (the compiled control step)."""
     if engine not in ENGINES:
         raise FdiError(f"engine: got {engine!r}, expected one of {', '.join(ENGINES)}")
+    if plant == "mujoco":
+        if engine == "reference":
+            raise ConfigError(
+                "engine: reference runs fdi's own plant in Python; plant.engine: mujoco runs "
+                "the compiled control step against MuJoCo: use the compiled engine"
+            )
+        if robot.compiled is None:
+            raise ConfigError(
+                f"plant.engine: mujoco runs the compiled control step, which does not handle "
+                f"the joints {', '.join(robot.unsupported_joints)} of {robot.name}"
+            )
+        return "mujoco"
     if engine == "compiled" and robot.compiled is None:
         log.warning(
             "fdi: the compiled engine does not handle the joints %s of %s; running the "
@@ -87,7 +100,7 @@ def build_run(
     if scenario not in SCENARIOS:
         raise FdiError(f"scenario: got {scenario!r}, expected one of {', '.join(SCENARIOS)}")
     robot = robot or cfg.robot.build()
-    engine = choose_engine(engine, robot)
+    engine = choose_engine(engine, robot, cfg.plant.engine)
     n, m, nq = robot.nv, robot.m, robot.nq
     sim = cfg.simulation
     dt, steps = sim.dt, sim.steps
@@ -117,6 +130,7 @@ def build_run(
         force_code=int(cfg.interaction.code),
         force_p=np.array(cfg.interaction.params(T0.p), dtype=float),
         force_state=bool(cfg.interaction.state_dependent),
+        sensed=engine == "mujoco",
         fault_code=int(fault.code),
         fault_p=np.array(fault.params(), dtype=float),
         traj_code=int(cfg.trajectory.code),
@@ -165,7 +179,7 @@ def build_run(
         Rd=z((3, 3)),
     )
     seed = int(sim.seed)
-    compiled = engine == "compiled"
+    compiled = engine != "reference"  # the MuJoCo engine runs the compiled sample
     rb, rbp = robot.compiled, plant_robot.compiled
     stiff = plant_stiffness(plant_robot, cfg.plant, q0, dt)
     if cfg.plant.substeps == 0 and stiff.substeps > MAX_SUBSTEPS:

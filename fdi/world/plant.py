@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..core.bounds import check_mass_scale, check_substeps
+from ..core.errors import ConfigError
 from ..core.frozen import record
 from ..core.jit import as_array, kernel
 from ..model.rigid_body import (
@@ -36,11 +37,13 @@ from ..model.stiffness import Stiffness, stiffness
 from .contact import ContactParams, contact_force, no_contact
 from .interaction import interaction_force
 from .joint_limits import JointStops, limit_torque, no_stops
+from .names import PLANT_ENGINES
 
 if TYPE_CHECKING:
     from ..core.schema import Section
 
 __all__ = [
+    "PLANT_ENGINES",
     "PlantConfig",
     "PlantParams",
     "PlantWork",
@@ -65,6 +68,10 @@ class PlantConfig:
         at the initial posture).
     joint_limits: the URDF's position limits act as stops (``fdi.world.joint_limits``);
         False lets the joints pass them, as before the stops existed.
+    engine: who integrates the true arm: ``pinocchio`` (fdi's own plant) or ``mujoco``
+        (``fdi.world.mujoco_plant``: MuJoCo's dynamics, friction loss, limits and F/T sensor).
+    armature: rotor inertia added to each joint's diagonal of M, (n,) [kg m^2]; MuJoCo
+        only (fdi's own plant has none); None is zero.
     """
 
     coulomb_positive: np.ndarray  # (n,)
@@ -75,6 +82,8 @@ class PlantConfig:
     velocity_noise_std: np.ndarray  # (n,)
     substeps: int
     joint_limits: bool = True
+    engine: str = "pinocchio"
+    armature: np.ndarray | None = None  # (n,)
 
     @classmethod
     def parse(cls, sec: Section, n: int, m: int) -> PlantConfig:
@@ -85,6 +94,7 @@ class PlantConfig:
         velocity = c.number("velocity", 0.01, positive=True)
         scale = sec.number("mass_scale", 1.0, positive=True)
         check_mass_scale(scale)
+        armature = sec.vector("armature", n, 0.0, nonneg=True)
         plant = cls(
             coulomb_positive=pos,
             coulomb_negative=neg,
@@ -96,8 +106,15 @@ class PlantConfig:
             if sec.raw("substeps", 1) == "auto"
             else sec.integer("substeps", 1, minimum=1),
             joint_limits=sec.boolean("joint_limits", True),
+            engine=sec.choice("engine", PLANT_ENGINES, "pinocchio"),
+            armature=armature,
         )
         check_substeps(plant.substeps, sec.key("substeps"))
+        if plant.engine != "mujoco" and np.any(armature):
+            raise ConfigError(
+                f"{sec.key('armature')}: got {armature.tolist()}, expected zeros: "
+                "fdi's own plant has no rotor inertia (it needs plant.engine: mujoco)"
+            )
         c.done()
         sec.done()
         return plant
@@ -140,8 +157,12 @@ class PlantWork(NamedTuple):
 
 
 def plant_stiffness(robot: Robot, cfg: PlantConfig, q: np.ndarray, dt: float) -> Stiffness:
-    """The stiffest joint of the true arm of ``cfg`` at q (``fdi.model.stiffness``)."""
+    """The stiffest joint of the true arm of ``cfg`` at q (``fdi.model.stiffness``). On
+    MuJoCo the Coulomb friction is its friction-loss constraint, solved within the step,
+    not the stiff tanh of fdi's plant: it sets no time scale."""
     coulomb = np.maximum(cfg.coulomb_positive, cfg.coulomb_negative)
+    if cfg.engine == "mujoco":
+        coulomb = np.zeros_like(coulomb)
     return stiffness(robot, coulomb, cfg.coulomb_velocity, q, dt)
 
 

@@ -1,0 +1,56 @@
+"""The MuJoCo engine: fdi's compiled sample (model terms, observers, controller: the
+compiled engine's, ``fdi.sim.compiled_engine.sample``) in a Python loop against MuJoCo's
+integration of the arm (``fdi.world.mujoco_plant``), which also reads the wrist force.
+
+It is what a user validating a config on a simulator fdi did not write would run: the same
+outputs as the other engines (series, summary, figures), another plant.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.jit import entry_point
+from ..world.mujoco_plant import MujocoPlant
+from .compiled_engine import sample
+from .loop import sample_time
+from .run import NON_FINITE, SINGULAR_MASS, Run, RunSetup
+
+__all__ = ["advance_mujoco", "mujoco_plant"]
+
+
+def mujoco_plant(setup: RunSetup) -> MujocoPlant:
+    """The MuJoCo plant of a run set up for the MuJoCo engine, at the run's state."""
+    R, P = setup.run, setup.run.params
+    force = (P.force_code, P.force_p, P.force_state)
+    return MujocoPlant(setup.plant_robot, setup.cfg.plant, R.plant, force, P.dt, R.q, R.v)
+
+
+def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
+    """Run samples status[0] .. k_end - 1 of R (or until the run fails or ends) with the
+    plant's state as the run's (R.q, R.v mirror it after every period)."""
+    P = R.params
+    dt, steps = P.dt, P.steps
+    # numba's dispatch types the run's record on every call: more than the step costs
+    run_sample = entry_point(sample, R, 0)
+    time_at = entry_point(sample_time, P, 0)
+    f_true = R.state.f_true
+    k = int(R.status[0])
+    while k < k_end and k < steps:
+        t = time_at(P, k)
+        plant.sense(t, f_true)
+        if not run_sample(R, k):
+            R.status[1], R.status[2] = SINGULAR_MASS, t
+            break
+        k += 1
+        if k == steps:
+            break
+        R.q_prev[:] = R.q
+        tau = R.state.ctrl.tau
+        ok = plant.step(t, tau, dt)
+        R.q[:], R.v[:] = plant.q, plant.v
+        if not ok:
+            R.status[1], R.status[2] = NON_FINITE, t + dt
+            R.status[3] = float(np.abs(tau).max())
+            break
+    R.status[0] = k
