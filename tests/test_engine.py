@@ -86,3 +86,22 @@ def test_an_arm_the_kernels_do_not_handle_runs_on_the_reference_engine(tmp_path,
     lines = [rec.getMessage() for rec in caplog.records]
     assert len(lines) == 1 and "running the reference engine" in lines[0]
     assert "joint1 (JointModelPlanar)" in lines[0]
+
+
+def test_a_first_call_that_compiles_says_so_and_one_that_loads_says_nothing(caplog):
+    import time
+
+    from fdi.core.jit import COMPILE_ESTIMATE, compile_notice
+
+    caplog.set_level("WARNING", logger="fdi")
+    with compile_notice(after=0.05):
+        time.sleep(0.3)  # as long as a compile, relative to `after`
+    assert [r.getMessage() for r in caplog.records] == [
+        "fdi: compiling the engine for this machine, once per version of fdi and kind of run "
+        f"({COMPILE_ESTIMATE}; later runs load it in seconds) ...",
+        "fdi: compiled in 0 s",
+    ]
+    caplog.clear()
+    with compile_notice(after=5.0):
+        pass  # a cache load: quicker than `after`
+    assert caplog.records == []

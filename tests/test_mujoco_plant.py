@@ -158,10 +158,18 @@ def test_fdi_sim_runs_on_mujoco_and_says_so(tmp_path):
     assert summary["scenarios"]["fault"]["detection_time"] is not None
 
 
-def test_a_state_mujoco_resets_fails_the_run_instead():
-    # MuJoCo resets a blown-up state to the initial one, finite: the clock tells
+def test_a_state_mujoco_resets_fails_the_run_instead(tmp_path, monkeypatch, caplog):
+    # MuJoCo resets a blown-up state to the initial one, finite: its warning counters tell;
+    # its warning goes to fdi's log, not to stderr and a MUJOCO_LOG.TXT where the user is
+    monkeypatch.chdir(tmp_path)
     huge = "interaction={kind: constant, amplitude: 1.0e+30}"
     cfg = load_config(REAL, ["plant.engine=mujoco", huge])
     with pytest.raises(fdi.SimulationError) as e:
         fdi.simulate(cfg, "healthy")
     assert str(e.value).startswith("healthy: the state became non-finite at t = 0.0010 s ")
+    assert list(tmp_path.iterdir()) == []
+    said = [r.getMessage() for r in caplog.records if "MuJoCo" in r.getMessage()]
+    assert said == [
+        "fdi: MuJoCo: Nan, Inf or huge value in QACC at DOF 0. The simulation is unstable. "
+        "Time = 0.0000."
+    ]

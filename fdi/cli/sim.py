@@ -31,7 +31,13 @@ def _parser() -> argparse.ArgumentParser:
         description="Run the seed paper's experiment: healthy, faulty, then faulty and "
         "accommodated. Writes summary.json, time series (.npz, .csv) and figures.",
     )
-    p.add_argument("--robot", required=True, metavar="CONFIG", help="experiment YAML file")
+    p.add_argument(
+        "--robot",
+        required=True,
+        metavar="CONFIG",
+        help="experiment YAML file, or a shipped config's name (reyes_kelly, reyes_kelly_ideal, "
+        "panda, ur5, kinova, z1)",
+    )
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<config name>)")
     p.add_argument("--scenario", choices=(*SCENARIOS, "all"), default="all")
     p.add_argument(

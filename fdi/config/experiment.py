@@ -31,6 +31,7 @@ from ..world.contact import parse_contact
 from ..world.faults import FAULTS
 from ..world.interaction import INTERACTIONS
 from ..world.plant import PlantConfig
+from .shipped import resolve_config
 
 __all__ = ["load_config", "parse_config"]
 
@@ -77,8 +78,9 @@ def parse_config(data: Any, *, name: str = "config", base: Path | None = None) -
 
 
 def load_config(path: str | os.PathLike[str], overrides: Sequence[str] = ()) -> Config:
-    """Read, override (``key.path=value`` strings) and validate a YAML config file."""
-    p = Path(path)
+    """Read, override (``key.path=value`` strings) and validate a YAML config file, or the
+    shipped config a bare name names (``"reyes_kelly"``, ``fdi.config.shipped``)."""
+    p = resolve_config(path)
     data = read_mapping_file(p, overrides)
     cfg = parse_config(data, name=p.stem, base=p.parent.resolve())
     return replace(cfg, path=str(p))

@@ -13,7 +13,13 @@ second, parallel loop to compile.
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +27,18 @@ import numba
 import numpy as np
 from numba import njit
 
-__all__ = ["CACHE_DIR", "as_array", "entry_point", "kernel", "source_digest"]
+__all__ = [
+    "CACHE_DIR",
+    "as_array",
+    "compile_notice",
+    "entry_point",
+    "kernel",
+    "source_digest",
+]
+
+log = logging.getLogger("fdi")
+# what the first run's compile cost on this 2-core machine (the paper's arm, cold cache)
+COMPILE_ESTIMATE = "about 1-2 min of CPU"
 
 
 PACKAGE = Path(__file__).resolve().parents[1]  # the fdi package: core/ is one level down
@@ -88,5 +105,47 @@ def entry_point(dispatcher: Any, *args: object) -> Any:
         return dispatcher
     sig = tuple(numba.typeof(a) for a in args)
     if sig not in overloads:
-        dispatcher.compile(sig)
+        with compile_notice():
+            dispatcher.compile(sig)
     return overloads[sig].entry_point
+
+
+@contextmanager
+def compile_notice(after: float = 2.0) -> Iterator[None]:
+    """Say so when the block, a kernel's first call, compiles rather than loads the cache.
+
+    Loading takes a second or two, compiling a minute or more; so a block still running
+    after ``after`` seconds is compiling: one line on the "fdi" log then (what, once, about
+    how long), the elapsed seconds on a terminal's stderr while it goes on, and one line
+    with the time it took. A block that ends sooner says nothing.
+    """
+    done = threading.Event()
+    start = time.perf_counter()
+    said = threading.Event()
+
+    def watch() -> None:
+        if done.wait(after):
+            return
+        said.set()
+        log.warning(
+            "fdi: compiling the engine for this machine, once per version of fdi and kind "
+            "of run (%s; later runs load it in seconds) ...",
+            COMPILE_ESTIMATE,
+        )
+        tty = sys.stderr.isatty()
+        while not done.wait(1.0):
+            if tty:
+                sys.stderr.write(f"\r  compiling: {time.perf_counter() - start:.0f} s")
+                sys.stderr.flush()
+        if tty:
+            sys.stderr.write("\r\033[K")
+
+    watcher = threading.Thread(target=watch, name="fdi-compile-notice", daemon=True)
+    watcher.start()
+    try:
+        yield
+    finally:
+        done.set()
+        watcher.join()
+        if said.is_set():
+            log.warning("fdi: compiled in %.0f s", time.perf_counter() - start)

@@ -23,6 +23,7 @@ from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 import numpy as np
 
 from ..core.errors import FdiError, SimulationError
+from ..core.jit import compile_notice
 from ..model.robot import Robot
 from ..model.spec import RobotSpec
 from ..observers.gains import design_gamma, design_lambda
@@ -116,7 +117,8 @@ def simulate_batch(
 def _advance_together(setups: list[RunSetup], workers: int | None) -> dict[int, bool]:
     """Advance the runs on ``workers`` threads, a chunk of samples per call, so that a
     KeyboardInterrupt in this thread stops every run between two chunks."""
-    advance(setups[0].run, 0)  # compile (or load) the loop once, outside the timing
+    with compile_notice():  # compile (or load) the loop once, outside the timing
+        advance(setups[0].run, 0)
     threads = max(1, min(int(workers or os.cpu_count() or 1), len(setups)))
     stop = threading.Event()
 

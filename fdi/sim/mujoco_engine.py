@@ -8,6 +8,9 @@ outputs as the other engines (series, summary, figures), another plant.
 
 from __future__ import annotations
 
+import logging
+from typing import Any
+
 import numpy as np
 
 from ..core.jit import entry_point
@@ -17,6 +20,8 @@ from .loop import sample_time
 from .run import NON_FINITE, SINGULAR_MASS, Run, RunSetup
 
 __all__ = ["advance_mujoco", "mujoco_plant"]
+
+log = logging.getLogger("fdi")
 
 
 def mujoco_plant(setup: RunSetup) -> MujocoPlant:
@@ -28,29 +33,41 @@ def mujoco_plant(setup: RunSetup) -> MujocoPlant:
 
 def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
     """Run samples status[0] .. k_end - 1 of R (or until the run fails or ends) with the
-    plant's state as the run's (R.q, R.v mirror it after every period)."""
-    P = R.params
-    dt, steps = P.dt, P.steps
+    plant's state as the run's (R.q, R.v mirror it after every period). MuJoCo's warnings
+    go to fdi's log, once each, not to a MUJOCO_LOG.TXT in the working folder."""
     # numba's dispatch types the run's record on every call: more than the step costs
     run_sample = entry_point(sample, R, 0)
-    time_at = entry_point(sample_time, P, 0)
+    time_at = entry_point(sample_time, R.params, 0)
+    with plant.warnings_kept() as said:
+        try:
+            _advance(R, k_end, plant, run_sample, time_at)
+        finally:
+            for message in dict.fromkeys(said):
+                log.warning("fdi: MuJoCo: %s", message)
+
+
+def _advance(R: Run, k_end: int, plant: MujocoPlant, run_sample: Any, time_at: Any) -> None:
+    P = R.params
+    dt, steps = P.dt, P.steps
     f_true = R.state.f_true
     k = int(R.status[0])
-    while k < k_end and k < steps:
-        t = time_at(P, k)
-        plant.sense(t, f_true)
-        if not run_sample(R, k):
-            R.status[1], R.status[2] = SINGULAR_MASS, t
-            break
-        k += 1
-        if k == steps:
-            break
-        R.q_prev[:] = R.q
-        tau = R.state.ctrl.tau
-        ok = plant.step(t, tau, dt)
-        R.q[:], R.v[:] = plant.q, plant.v
-        if not ok:
-            R.status[1], R.status[2] = NON_FINITE, t + dt
-            R.status[3] = float(np.abs(tau).max())
-            break
-    R.status[0] = k
+    try:
+        while k < k_end and k < steps:
+            t = time_at(P, k)
+            plant.sense(t, f_true)
+            if not run_sample(R, k):
+                R.status[1], R.status[2] = SINGULAR_MASS, t
+                break
+            k += 1
+            if k == steps:
+                break
+            R.q_prev[:] = R.q
+            tau = R.state.ctrl.tau
+            ok = plant.step(t, tau, dt)
+            R.q[:], R.v[:] = plant.q, plant.v
+            if not ok:
+                R.status[1], R.status[2] = NON_FINITE, t + dt
+                R.status[3] = float(np.abs(tau).max())
+                break
+    finally:  # a Ctrl-C keeps the samples done
+        R.status[0] = k

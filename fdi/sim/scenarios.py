@@ -21,6 +21,7 @@ import numpy as np
 from ..core import series
 from ..core.bounds import onset_warning
 from ..core.errors import SimulationError
+from ..core.jit import compile_notice
 from ..model.robot import Robot
 from ..observers.declarations import declaration_report
 from ..observers.momentum_params import MomentumOutcome, outcome, paper_outcome
@@ -57,7 +58,8 @@ def execute(setup: RunSetup) -> bool:
     plant = Plant(setup.plant_robot, R.plant) if setup.engine == "reference" else None
     mujoco = mujoco_plant(setup) if setup.engine == "mujoco" else None
     if plant is None:
-        advance(R, int(R.status[0]))  # compiles (or loads the cache) outside the timing
+        with compile_notice():  # compiles (or loads the cache) outside the timing
+            advance(R, int(R.status[0]))
     start = time.perf_counter()
     try:
         while int(R.status[0]) < steps and R.status[1] == OK:

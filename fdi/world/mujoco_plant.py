@@ -15,6 +15,8 @@ conversion real logs go through.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -174,6 +176,20 @@ class MujocoPlant:
                 contact_wrench, C, 0.0, *self._contact[:3], self._scratch, self._contact[3]
             )
         )
+
+    @contextmanager
+    def warnings_kept(self) -> Iterator[list[str]]:
+        """MuJoCo's warnings, while inside, into the list yielded instead of to stderr and a
+        MUJOCO_LOG.TXT in the working folder (MuJoCo's default); the handler before is put
+        back on leaving, so code of the caller's using MuJoCo keeps its own."""
+        mj = self._mj
+        kept: list[str] = []
+        before = mj.get_mju_user_warning()
+        mj.set_mju_user_warning(kept.append)
+        try:
+            yield kept
+        finally:
+            mj.set_mju_user_warning(before)
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """The arm at q (nq,) in Pinocchio's coordinates, v (n,)."""
