@@ -1,6 +1,7 @@
 """Campaigns end to end: 1000 runs x 3 scenarios of 10 s per arm, on a LocalCluster.
 
     python benchmarks/campaign.py [--runs 1000] [--workers 2] [--arms reyes_kelly panda]
+        [--set plant.integrator=semi_implicit ...]
 
 For each arm: a campaign of --runs runs around its shipped config (posture within 0.1 rad
 of the shipped one, fault value 0.5 to 1.5 times the shipped one per axis), every run in
@@ -35,13 +36,15 @@ from fdi.sim.batch import simulate_batch
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def spec_text(arm: str, runs: int) -> str:
+def spec_text(arm: str, runs: int, fixed: list[str]) -> str:
     cfg = fdi.load_config(ROOT / "configs" / f"{arm}.yaml")
     robot = cfg.robot.build()
     q0 = np.array(robot.difference(robot.neutral(), cfg.simulation.q0))
     f = np.asarray(cfg.fault.value, dtype=float)
     lo, hi = np.minimum(0.5 * f, 1.5 * f), np.maximum(0.5 * f, 1.5 * f)
-    return f"""
+    pairs = [item.split("=", 1) for item in fixed]
+    fixed_block = "set:\n" + "".join(f"  {k}: {v}\n" for k, v in pairs) if pairs else ""
+    return f"""{fixed_block}
 base: {ROOT / "configs" / f"{arm}.yaml"}
 runs: {runs}
 seed: 0
@@ -57,6 +60,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--arms", nargs="+", default=["reyes_kelly", "panda"])
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
     print(
         "| arm | runs x scenarios | wall [s] | simulations/s | cluster start [s] | task phase [s] "
@@ -67,7 +71,7 @@ def main() -> None:
     for arm in args.arms:
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / f"{arm}.yaml"
-            path.write_text(spec_text(arm, args.runs))
+            path.write_text(spec_text(arm, args.runs, args.set))
             spec = load_campaign(path)
             # load the compiled loop outside the timing, as the campaign's workers do
             simulate_batch([spec.config(0)[0]] * 2, "fault", workers=args.workers)

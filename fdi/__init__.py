@@ -62,7 +62,7 @@ if TYPE_CHECKING:
     from .sim.setup import ENGINES, SCENARIOS
     from .world.contact import Contact
     from .world.pinocchio_plant import Plant
-    from .world.plant import PlantConfig
+    from .world.plant_config import PlantConfig
 
 # name -> the module of fdi that defines it
 _EXPORTS: dict[str, str] = {
@@ -95,7 +95,7 @@ _EXPORTS: dict[str, str] = {
     "Observer": "observers.interface",
     "ObserverConfig": "observers.pi_params",
     "Plant": "world.pinocchio_plant",
-    "PlantConfig": "world.plant",
+    "PlantConfig": "world.plant_config",
     "QuadraticPotential": "control.potentials",
     "Reference": "control.trajectory",
     "Robot": "model.robot",

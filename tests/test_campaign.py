@@ -563,3 +563,12 @@ def test_the_console_summary_is_a_short_table(small):
         assert line.split()[1:3] == [str(sc["rows"]), str(sc["failed"])], name
     assert lines[1].split()[-2] == "-"  # a healthy run has no identification error
     assert len({len(line) for line in lines}) == 1  # the columns line up
+
+
+def test_fdi_campaign_stays_the_function_once_its_package_is_imported(tmp_path):
+    # this module imported fdi.campaign.spec, which binds the package to fdi.campaign
+    assert fdi.campaign.__name__ == "fdi.campaign"
+    missing = tmp_path / "missing.yaml"
+    with pytest.raises(ConfigError) as e:
+        fdi.campaign(missing, tmp_path / "out")
+    assert str(e.value) == f"config file not found: {str(missing)!r}"

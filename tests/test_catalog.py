@@ -101,7 +101,8 @@ def test_joints_are_shown_in_joint_vector_order_with_the_urdf_order(tmp_path, ca
 def test_the_stiff_joint_check_matches_the_plants(capsys):
     # Kinova's wrist with 1 % Coulomb friction: the substeps fdi-sim's plant.substeps: auto
     # would take at the neutral posture
-    from fdi.world.plant import PlantConfig, plant_stiffness
+    from fdi.world.plant import plant_stiffness
+    from fdi.world.plant_config import PlantConfig
 
     rep = arm_report("kinova")
     robot = fdi.load_robot("kinova", task="x")

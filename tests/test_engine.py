@@ -28,10 +28,12 @@ VARIANTS = {
     ],
     "noise fault": ["fault={kind: noise, onset: 0.3, std: 10.0}"],
     "sine trajectory": ["trajectory={kind: sine, amplitude: [0.01, 0.02], frequency: 2.0}"],
+    "semi-implicit Euler": ["plant.integrator=semi_implicit"],
 }
 CASES = [(p.stem, []) for p in sorted(CONFIGS.glob("*.yaml"))]
 CASES += [("reyes_kelly", v) for v in VARIANTS.values()]
 CASES += [
+    ("kinova", ["plant.integrator=semi_implicit"]),  # continuous joints: q on the circle
     (
         "ur5",
         [
@@ -39,7 +41,7 @@ CASES += [
             "fault.value=[10.0, 8.0, -6.0, 1.0, -0.5, 0.5]",
             "interaction={kind: tanh, amplitude: [20.0, 15.0, -10.0, 1.0, 1.0, 1.0], rate: 0.2}",
         ],
-    )
+    ),
 ]
 
 

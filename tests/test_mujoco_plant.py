@@ -173,3 +173,40 @@ def test_a_state_mujoco_resets_fails_the_run_instead(tmp_path, monkeypatch, capl
         "fdi: MuJoCo: Nan, Inf or huge value in QACC at DOF 0. The simulation is unstable. "
         "Time = 0.0000."
     ]
+
+
+SHIPPED = ["kinova", "panda", "reyes_kelly", "reyes_kelly_ideal", "ur5", "z1"]
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_config_diagnoses_alike_on_both_plants(name):
+    # the validation, on what only the plant can change: without the Coulomb
+    # friction (which the plants model differently, docs/model.md) the same detection to
+    # 2 ms, the same diagnosis, the estimates within 1 N (they agree to 0.005 N at 10 s)
+    base = load_config(CONFIGS / f"{name}.yaml")
+    zero = "[" + ", ".join(["0.0"] * base.n) + "]"
+    over = [f"plant.coulomb.positive={zero}", f"plant.coulomb.negative={zero}"]
+    over.append(f"simulation.horizon={base.fault.onset + 0.3}")
+    runs = [
+        fdi.simulate(load_config(CONFIGS / f"{name}.yaml", [*over, f"plant.engine={e}"]), "fault")
+        for e in ("pinocchio", "mujoco")
+    ]
+    a, m = (r.summary for r in runs)
+    assert a.detection_time is not None and m.detection_time is not None
+    assert abs(m.detection_time - a.detection_time) <= 2.0e-3
+    assert m.diagnosis == a.diagnosis == "sensor_fault"
+    assert m.joint_limit_violations == a.joint_limit_violations == 0
+    assert np.linalg.norm(runs[1].series["w"][-1] - runs[0].series["w"][-1]) < 1.0
+
+
+def test_a_run_on_mujoco_replays_through_fdi_diagnose_bit_for_bit():
+    # the log of a MuJoCo run is a log fdi did not simulate: the offline diagnosis of it is
+    # the online one, sample for sample
+    cfg = load_config(REAL, ["plant.engine=mujoco", "simulation.horizon=2.3"])
+    result = fdi.simulate(cfg, "fault")
+    robot = cfg.robot.build()
+    log = fdi.from_series(robot, result.series, "mujoco")
+    d = fdi.diagnose(log, robot, cfg.observer, momentum=cfg.momentum)
+    for key in ("w", "residual", "threshold", "alarm", "diagnosis"):
+        assert np.array_equal(d.series[key], result.series[key]), key
+    assert d.summary["detection_time"] == result.summary.detection_time

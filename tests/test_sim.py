@@ -34,6 +34,36 @@ def test_plant_rk4_converges_with_substeps():
     assert_close(finals[0], finals[1], rtol=0.0, atol=1e-7)
 
 
+def test_semi_implicit_euler_converges_at_first_order_to_rk4():
+    # halving the step halves semi-implicit Euler's error against a converged RK4 (first
+    # order), and one substep of it is further from the truth than one of RK4
+    over = ["simulation.horizon=1.0"]
+    truth = fdi.simulate(load_config(REAL, [*over, "plant.substeps=16"]), "healthy")
+    err = {}
+    for method, sub in (("rk4", 1), ("semi_implicit", 1), ("semi_implicit", 2)):
+        cfg = load_config(REAL, [*over, f"plant.substeps={sub}", f"plant.integrator={method}"])
+        q = fdi.simulate(cfg, "healthy").series["q"]
+        err[method, sub] = float(np.abs(q - truth.series["q"]).max())
+    assert 1.7 < err["semi_implicit", 1] / err["semi_implicit", 2] < 2.3
+    assert err["semi_implicit", 1] > 100 * err["rk4", 1]
+
+
+def test_the_integrator_is_checked_and_sets_its_own_substeps():
+    with pytest.raises(fdi.ConfigError) as e:
+        load_config(REAL, ["plant.integrator=euler"])
+    assert str(e.value) == ("plant.integrator: got 'euler', expected one of rk4, semi_implicit")
+    from fdi.world.plant import plant_stiffness
+
+    cfg = load_config(CONFIGS / "z1.yaml")
+    robot = cfg.robot.build().with_mass_scale(1.05)
+    rk4 = plant_stiffness(robot, cfg.plant, cfg.simulation.q0, 1e-3)
+    si_cfg = load_config(CONFIGS / "z1.yaml", ["plant.integrator=semi_implicit"])
+    si = plant_stiffness(robot, si_cfg.plant, cfg.simulation.q0, 1e-3)
+    # the same joint and rate; the bound h lambda < 2 against RK4's 2.785
+    assert si.joint == rk4.joint and si.rate == rk4.rate
+    assert si.substeps == int(np.ceil(1.2 * si.rate * 1e-3 / 2.0)) > rk4.substeps
+
+
 def test_the_stiffness_check_predicts_the_substeps_a_plant_needs():
     # Z1's wrist friction is stiff: the check asks for 17 substeps, and the result moves
     # with the step below that (2 substeps) but not above it (docs/arms.md)

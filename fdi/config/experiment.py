@@ -30,7 +30,7 @@ from ..sim.experiment import Config, OutputConfig, SimulationConfig
 from ..world.contact import parse_contact
 from ..world.faults import FAULTS
 from ..world.interaction import INTERACTIONS
-from ..world.plant import PlantConfig
+from ..world.plant_config import PlantConfig
 from .shipped import resolve_config
 
 __all__ = ["load_config", "parse_config"]

@@ -15,10 +15,12 @@ import numpy as np
 
 from .robot import Robot
 
-__all__ = ["RK4_LIMIT", "Stiffness", "declared_stiffness", "stiffness"]
+__all__ = ["RK4_LIMIT", "SEMI_IMPLICIT_LIMIT", "Stiffness", "declared_stiffness", "stiffness"]
 
 # classical RK4 is stable for h lambda < 2.785 on a real negative eigenvalue -lambda
 RK4_LIMIT = 2.785
+# semi-implicit (symplectic) Euler: v+ = v (1 - h lambda), stable for h lambda < 2
+SEMI_IMPLICIT_LIMIT = 2.0
 
 
 class Stiffness(NamedTuple):
@@ -30,16 +32,22 @@ class Stiffness(NamedTuple):
 
 
 def stiffness(
-    robot: Robot, coulomb: np.ndarray, coulomb_velocity: float, q: np.ndarray, dt: float
+    robot: Robot,
+    coulomb: np.ndarray,
+    coulomb_velocity: float,
+    q: np.ndarray,
+    dt: float,
+    limit: float = RK4_LIMIT,
 ) -> Stiffness:
     """The stiffest joint of the arm at q (nq,) under a Coulomb friction of magnitude
     ``coulomb`` (n,) [N m], regularised over ``coulomb_velocity`` [rad/s], and the URDF's
-    viscous damping, at the period dt [s]."""
+    viscous damping, at the period dt [s]; limit: the integrator's h lambda bound
+    (``RK4_LIMIT``, ``SEMI_IMPLICIT_LIMIT``)."""
     M = robot.mass_matrix(q)
     minv = np.diag(np.linalg.inv(0.5 * (M + M.T)))
     rates = minv * (np.asarray(coulomb, dtype=float) / coulomb_velocity + robot.damping)
     i = int(np.argmax(rates))
-    need = max(1, int(np.ceil(1.2 * rates[i] * dt / RK4_LIMIT)))
+    need = max(1, int(np.ceil(1.2 * rates[i] * dt / limit)))
     joint = next(
         robot.model.names[j]
         for j in range(1, robot.model.njoints)

@@ -24,6 +24,7 @@ from ..model.robot import Robot
 from ..observers.declarations import exceeded_message
 from ..observers.projection import Box
 from ..world.faults import Bias
+from ..world.names import INTEGRATOR_NAMES
 from .experiment import Config
 from .run import NON_FINITE, OK, RunResult, RunSetup
 
@@ -33,19 +34,20 @@ log = logging.getLogger("fdi")
 
 
 def warn_substeps(setups: Sequence[RunSetup]) -> None:
-    """One line for the runs whose plant is integrated with too few RK4 substeps."""
+    """One line for the runs whose plant is integrated with too few substeps."""
     few = [s for s in setups if s.too_few_substeps]
     if not few:
         return
     worst = max(few, key=lambda s: s.stiffness.substeps)
     what = f"{len(few)} of {len(setups)} runs" if len(setups) > 1 else worst.cfg.name
     log.warning(
-        "fdi: %s: joint %s is stiff (%.0f 1/s): %d RK4 substeps per period are too few, it "
+        "fdi: %s: joint %s is stiff (%.0f 1/s): %d %s substeps per period are too few, it "
         "needs %d; results depend on the step (set plant.substeps: auto)",
         what,
         worst.stiffness.joint,
         worst.stiffness.rate,
         worst.cfg.plant.substeps,
+        INTEGRATOR_NAMES[worst.cfg.plant.integrator],
         worst.stiffness.substeps,
     )
 
@@ -70,8 +72,8 @@ def likely_cause(setup: RunSetup) -> str:
     if setup.too_few_substeps:
         return (
             f"likely the stiff joint {stiff.joint} ({stiff.rate:.0f} 1/s), integrated with "
-            f"{cfg.plant.substeps} RK4 substeps where it needs {stiff.substeps}: set "
-            "plant.substeps: auto, or lock the joint"
+            f"{cfg.plant.substeps} {INTEGRATOR_NAMES[cfg.plant.integrator]} substeps where it "
+            f"needs {stiff.substeps}: set plant.substeps: auto, or lock the joint"
         )
     if setup.scenario != "healthy" and t >= cfg.fault.onset:
         return (

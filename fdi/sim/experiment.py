@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from ..world.contact import Contact
     from ..world.faults import Fault
     from ..world.interaction import Interaction
-    from ..world.plant import PlantConfig
+    from ..world.plant_config import PlantConfig
 
 __all__ = ["Config", "OutputConfig", "SimulationConfig"]
 

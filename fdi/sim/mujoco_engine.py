@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..core.jit import entry_point
+from ..world.mujoco_model import model_agreement
 from ..world.mujoco_plant import MujocoPlant
 from .compiled_engine import sample
 from .loop import sample_time
@@ -22,13 +23,35 @@ from .run import NON_FINITE, SINGULAR_MASS, Run, RunSetup
 __all__ = ["advance_mujoco", "mujoco_plant"]
 
 log = logging.getLogger("fdi")
+_described: set[tuple[str, str]] = set()  # (MJCF, arm): said once a process, not per scenario
 
 
 def mujoco_plant(setup: RunSetup) -> MujocoPlant:
     """The MuJoCo plant of a run set up for the MuJoCo engine, at the run's state."""
     R, P = setup.run, setup.run.params
     force = (P.force_code, P.force_p, P.force_state)
-    return MujocoPlant(setup.plant_robot, setup.cfg.plant, R.plant, force, P.dt, R.q, R.v)
+    plant = MujocoPlant(setup.plant_robot, setup.cfg.plant, R.plant, force, P.dt, R.q, R.v)
+    mjcf = setup.cfg.plant.mujoco.mjcf
+    if mjcf is not None and (str(mjcf), setup.robot.name) not in _described:
+        _described.add((str(mjcf), setup.robot.name))
+        describe_user_model(setup, plant)
+    return plant
+
+
+def describe_user_model(setup: RunSetup, plant: MujocoPlant) -> None:
+    """One line on how a user's MJCF differs from the URDF the observer models: the joints
+    it welded, and its mass matrix and gravity against Pinocchio's (``model_agreement``)."""
+    a = model_agreement(setup.plant_robot, plant.arm)
+    mjcf = setup.cfg.plant.mujoco.mjcf
+    welded = plant.arm.locked
+    log.warning(
+        "fdi: plant.mjcf: %s: %sits M and g differ from the URDF's by up to %.3g %% and "
+        "%.3g %% of their largest terms (the observer's model is the URDF's)",
+        mjcf.name if mjcf is not None else "",
+        f"welded {', '.join(welded)} (not in plant.joint_map); " if welded else "",
+        100 * a.mass,
+        100 * a.gravity,
+    )
 
 
 def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:

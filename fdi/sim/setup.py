@@ -23,6 +23,7 @@ from ..observers.pi_params import ObserverConfig, Uncertainty, new_observer_stat
 from ..world.contact import contact_params
 from ..world.faults import Bias
 from ..world.joint_limits import joint_stops
+from ..world.names import INTEGRATOR_NAMES
 from ..world.plant import new_plant_work, plant_params, plant_stiffness
 from .experiment import Config
 from .loop import LoopParams, LoopState
@@ -184,7 +185,8 @@ def build_run(
     stiff = plant_stiffness(plant_robot, cfg.plant, q0, dt)
     if cfg.plant.substeps == 0 and stiff.substeps > MAX_SUBSTEPS:
         raise ConfigError(
-            f"plant.substeps: auto needs {stiff.substeps} RK4 substeps per period for the stiff "
+            f"plant.substeps: auto needs {stiff.substeps} "
+            f"{INTEGRATOR_NAMES[cfg.plant.integrator]} substeps per period for the stiff "
             f"joint {stiff.joint} ({stiff.rate:.0f} 1/s), more than {MAX_SUBSTEPS}: lock the "
             "joint, or shorten dt"
         )

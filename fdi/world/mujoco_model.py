@@ -16,7 +16,8 @@ What fdi's own plant models differently is MuJoCo's here (docs/model.md, "MuJoCo
   force and a torque sensor: MuJoCo's F/T sensor at the wrist, and the body the person's
   force is applied to.
 
-There is no geometry, so nothing collides (collisions with the world are not modelled).
+There is no geometry, so nothing collides (a user's MJCF, ``fdi.world.mujoco_user``, may
+have it).
 ``mujoco`` is imported only here and in ``fdi.world.mujoco_plant``: it is an optional
 dependency (the ``mujoco`` extra).
 """
@@ -36,10 +37,14 @@ __all__ = [
     "SENSOR_SITE",
     "JointMap",
     "ModelAgreement",
+    "MujocoArm",
+    "generated_arm",
     "import_mujoco",
+    "joint_kind",
     "joint_map",
     "mjcf",
     "model_agreement",
+    "quaternion",
     "to_mujoco",
     "to_pinocchio",
 ]
@@ -62,7 +67,7 @@ def import_mujoco() -> Any:
     return mujoco
 
 
-def _joint(robot: Robot, j: int) -> tuple[str, np.ndarray]:
+def joint_kind(robot: Robot, j: int) -> tuple[str, np.ndarray]:
     """MuJoCo's joint type and axis (3,) for Pinocchio's joint j."""
     joint = robot.model.joints[j]
     name = joint.shortname()
@@ -83,25 +88,45 @@ def _joint(robot: Robot, j: int) -> tuple[str, np.ndarray]:
 
 
 class JointMap(NamedTuple):
-    """Pinocchio's q against MuJoCo's qpos: joint i is q[iq[i]] (or, where ``unbounded``,
-    its cos and sin at q[iq[i]], q[iq[i] + 1]) and qpos[iv[i]]; qvel is Pinocchio's v, as
-    MuJoCo's bodies are written in Pinocchio's joint order."""
+    """Pinocchio's q and v against MuJoCo's qpos and qvel: joint i is q[iq[i]] (or, where
+    ``unbounded``, its cos and sin at q[iq[i]], q[iq[i] + 1]) and qpos[iv[i]]; Pinocchio's
+    v[k] is qvel[dof[k]] (and the torque tau[k] is qfrc_applied[dof[k]])."""
 
     iq: np.ndarray  # (n,) int64
     iv: np.ndarray  # (n,) int64
+    dof: np.ndarray  # (n,) int64
     unbounded: np.ndarray  # (n,) bool
-    same: bool  # q is qpos (no unbounded joint): the conversions are copies
+    same: bool  # q is qpos and v is qvel: the conversions are copies
 
 
 def joint_map(robot: Robot) -> JointMap:
+    """The map of the MJCF fdi writes: its bodies in Pinocchio's joint order."""
     joints = [robot.model.joints[j] for j in range(1, robot.model.njoints)]
     unbounded = np.array([J.nq == 2 for J in joints], dtype=bool)
+    iv = np.array([J.idx_v for J in joints], dtype=np.int64)
     return JointMap(
         np.array([J.idx_q for J in joints], dtype=np.int64),
-        np.array([J.idx_v for J in joints], dtype=np.int64),
+        iv,
+        np.arange(robot.nv, dtype=np.int64),
         unbounded,
         not unbounded.any(),
     )
+
+
+class MujocoArm(NamedTuple):
+    """A compiled MuJoCo model of the true arm, as the plant runs it."""
+
+    model: Any  # mujoco.MjModel
+    joints: JointMap
+    bodies: tuple[str, ...]  # (njoints - 1,): the body whose frame is Pinocchio's joint j
+    locked: tuple[str, ...]  # the MJCF's joints welded (not in the joint map)
+
+
+def generated_arm(robot: Robot, xml: str) -> MujocoArm:
+    """The arm of an MJCF written by ``mjcf``."""
+    model = import_mujoco().MjModel.from_xml_string(xml)
+    bodies = tuple(f"j{j}" for j in range(1, robot.model.njoints))
+    return MujocoArm(model, joint_map(robot), bodies, ())
 
 
 def to_mujoco(J: JointMap, q: np.ndarray, qpos: np.ndarray) -> None:
@@ -136,9 +161,10 @@ def mjcf(
     frictionloss: np.ndarray,  # (n,) [N m]
     armature: np.ndarray,  # (n,) [kg m^2]
     limits: bool,
+    integrator: str = "RK4",
 ) -> str:
     """The MJCF of ``robot`` (the true arm: its masses as the plant has them), integrated by
-    MuJoCo's RK4 at ``timestep`` [s]."""
+    MuJoCo's ``integrator`` (RK4, or Euler: semi-implicit) at ``timestep`` [s]."""
     model = robot.model
     lo, hi = robot.limits
     ee = model.frames[robot.frame_id]
@@ -148,7 +174,7 @@ def mjcf(
 
     def body(j: int) -> str:
         X, inertia = model.jointPlacements[j], model.inertias[j]
-        kind, axis = _joint(robot, j)
+        kind, axis = joint_kind(robot, j)
         joint = model.joints[j]
         iv, iq = model.joints[j].idx_v, model.joints[j].idx_q
         full = inertia.inertia  # about the centre of mass, in the joint's frame
@@ -162,10 +188,11 @@ def mjcf(
             P = ee.placement
             inner += (
                 f'<body name="{SENSOR_BODY}" pos="{_vec(P.translation)}" '
-                f'quat="{_quat(P.rotation)}"><site name="{SENSOR_SITE}"/></body>'
+                f'quat="{_vec(quaternion(P.rotation))}"><site name="{SENSOR_SITE}"/></body>'
             )
         return (
-            f'<body name="j{j}" pos="{_vec(X.translation)}" quat="{_quat(X.rotation)}">'
+            f'<body name="j{j}" pos="{_vec(X.translation)}" '
+            f'quat="{_vec(quaternion(X.rotation))}">'
             f'<joint name="q{j}" type="{kind}" axis="{_vec(axis)}"{stop} '
             f'damping="{robot.damping[iv]:.17g}" frictionloss="{frictionloss[iv]:.17g}" '
             f'armature="{armature[iv]:.17g}"/>'
@@ -176,16 +203,17 @@ def mjcf(
     return (
         f'<mujoco model="{robot.name}"><compiler angle="radian"/>'
         f'<option timestep="{timestep:.17g}" gravity="{_vec(model.gravity.linear)}" '
-        'integrator="RK4"><flag contact="disable"/></option>'
+        f'integrator="{integrator}"><flag contact="disable"/></option>'
         f"<worldbody>{''.join(body(c) for c in children.get(0, []))}</worldbody>"
         f'<sensor><force name="force" site="{SENSOR_SITE}"/>'
         f'<torque name="torque" site="{SENSOR_SITE}"/></sensor></mujoco>'
     )
 
 
-def _quat(R: np.ndarray) -> str:
+def quaternion(R: np.ndarray) -> np.ndarray:
+    """MuJoCo's (w, x, y, z) (4,) of the rotation R (3, 3)."""
     q = pin.Quaternion(np.asarray(R))
-    return _vec(np.array([q.w, q.x, q.y, q.z]))
+    return np.array([q.w, q.x, q.y, q.z])
 
 
 class ModelAgreement(NamedTuple):
@@ -198,15 +226,18 @@ class ModelAgreement(NamedTuple):
     states: int
 
 
-def model_agreement(robot: Robot, xml: str, states: int = 10, seed: int = 0) -> ModelAgreement:
+def model_agreement(
+    robot: Robot, arm: MujocoArm | str, states: int = 10, seed: int = 0
+) -> ModelAgreement:
     """MuJoCo's M(q), g(q) and C(q, v) v against Pinocchio's at ``states`` random states
     (q uniform within the limits, or [-pi, pi] where unbounded; v standard normal) of the
-    arm ``xml`` was written for (with no armature: MuJoCo adds it to M)."""
+    arm ``arm`` (or an MJCF ``mjcf`` wrote) models (with no armature: MuJoCo adds it to M)."""
     mujoco = import_mujoco()
-    mm = mujoco.MjModel.from_xml_string(xml)
+    if isinstance(arm, str):
+        arm = generated_arm(robot, arm)
+    mm, J = arm.model, arm.joints
     md = mujoco.MjData(mm)
     rng = np.random.default_rng(seed)
-    J = joint_map(robot)
     lo, hi = robot.limits
     lo = np.where(np.isfinite(lo[J.iq]) & ~J.unbounded, lo[J.iq], -np.pi)
     hi = np.where(np.isfinite(hi[J.iq]) & ~J.unbounded, hi[J.iq], np.pi)
@@ -221,12 +252,13 @@ def model_agreement(robot: Robot, xml: str, states: int = 10, seed: int = 0) -> 
         md.qvel[:] = 0.0
         mujoco.mj_forward(mm, md)
         mujoco.mj_fullM(mm, md, M)
-        g = md.qfrc_bias.copy()
-        md.qvel[:] = v
+        g = md.qfrc_bias[J.dof].copy()
+        md.qvel[J.dof] = v
         mujoco.mj_forward(mm, md)
-        cv = md.qfrc_bias - g
+        cv = md.qfrc_bias[J.dof] - g
         M_pin, g_pin = robot.mass_matrix(q), robot.gravity(q)
         cv_pin = robot.coriolis_matrix(q, v) @ v
-        for i, (a, b) in enumerate(((M, M_pin), (g, g_pin), (cv, cv_pin))):
+        Mv = M[np.ix_(J.dof, J.dof)]
+        for i, (a, b) in enumerate(((Mv, M_pin), (g, g_pin), (cv, cv_pin))):
             worst[i] = max(worst[i], np.abs(a - b).max() / max(np.abs(b).max(), 1e-12))
     return ModelAgreement(float(worst[0]), float(worst[1]), float(worst[2]), states)

@@ -2,7 +2,8 @@
 trusting it on a robot (``plant.engine: mujoco``, docs/model.md "MuJoCo").
 
 MuJoCo integrates the arm of ``fdi.world.mujoco_model.mjcf`` with its own dynamics, its
-friction-loss and joint-limit constraints and its RK4, ``substeps`` steps per control
+friction-loss and joint-limit constraints and its RK4 (``Euler``, semi-implicit, for
+``plant.integrator: semi_implicit``), ``substeps`` steps per control
 period with the controller's torque held in ``qfrc_applied``. The person's force and the
 ``contact`` section are world forces applied through ``xfrc_applied`` at their points (the
 end-effector frame's origin on the massless sensor body; the contact point on its link),
@@ -15,6 +16,7 @@ conversion real logs go through.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -29,13 +31,16 @@ from .interaction import interaction_force
 from .mujoco_model import (
     SENSOR_BODY,
     SENSOR_SITE,
+    MujocoArm,
+    generated_arm,
     import_mujoco,
-    joint_map,
     mjcf,
     to_mujoco,
     to_pinocchio,
 )
-from .plant import PlantConfig, PlantParams
+from .mujoco_user import user_arm
+from .plant import PlantParams
+from .plant_config import PlantConfig
 
 __all__ = ["MujocoPlant", "contact_wrench", "tool_wrench"]
 
@@ -116,39 +121,53 @@ class MujocoPlant:
         self._mj = mj
         n, m = robot.nv, robot.m
         self.robot, self.params, self.substeps = robot, params, params.substeps
-        armature = np.zeros(n) if cfg.armature is None else np.asarray(cfg.armature, float)
-        self.xml = mjcf(
-            robot,
-            timestep=dt / params.substeps,
-            # one magnitude per joint: MuJoCo's friction loss is symmetric
-            frictionloss=params.mean if params.coulomb else np.zeros(n),
-            armature=armature,
-            limits=cfg.joint_limits,
-        )
-        self.model: Any = mj.MjModel.from_xml_string(self.xml)
+        timestep = dt / params.substeps
+        integrator = "Euler" if params.semi_implicit else "RK4"
+        self.xml: str | None = None
+        if cfg.mujoco.mjcf is None:
+            armature = np.zeros(n) if cfg.armature is None else np.asarray(cfg.armature, float)
+            self.xml = mjcf(
+                robot,
+                timestep=timestep,
+                # one magnitude per joint: MuJoCo's friction loss is symmetric
+                frictionloss=params.mean if params.coulomb else np.zeros(n),
+                armature=armature,
+                limits=cfg.joint_limits,
+                integrator=integrator,
+            )
+            arm = generated_arm(robot, self.xml)
+        else:
+            arm = user_arm(
+                robot, cfg.mujoco, timestep=timestep, integrator=integrator, limits=cfg.joint_limits
+            )
+        self.arm: MujocoArm = arm
+        self.model: Any = arm.model
         d = self.data = mj.MjData(self.model)
-        self.joints = joint_map(robot)
+        self.joints = arm.joints
         self.q = np.array(q0, dtype=float)  # (nq,) Pinocchio's coordinates of qpos
         self.set_state(q0, v0)
         self._force = (int(force[0]), as_array(force[1]), bool(force[2]))
         # views into MjData, whose buffers do not move: the kernels write and read them
         tool = self.model.body(SENSOR_BODY).id
         site = self.model.site(SENSOR_SITE).id
-        link = self.model.body(f"j{robot.model.frames[robot.frame_id].parentJoint}").id
+        link = self.model.body(arm.bodies[robot.model.frames[robot.frame_id].parentJoint - 1]).id
         self._tool = (d.xfrc_applied[tool], d.site_xpos[site], d.xipos[tool])
         self._link = (d.xmat[link].reshape(3, 3), d.xpos[link])
         C = params.contact
-        b = self.model.body(f"j{C.joint}").id if C.joint > 0 else -1
+        b = self.model.body(arm.bodies[C.joint - 1]).id if C.joint > 0 else -1
         self._contact = (
             None if b < 0 else (d.xmat[b].reshape(3, 3), d.xpos[b], d.xipos[b], d.xfrc_applied[b])
         )
-        adr = self.model.sensor("force").adr[0], self.model.sensor("torque").adr[0]
-        if tuple(adr) != (0, 3):
-            raise AssertionError("mujoco_plant: the sensors are not the MJCF's first two")
-        self._reading = d.sensordata[:6]
+        adr = int(self.model.sensor("force").adr[0]), int(self.model.sensor("torque").adr[0])
+        if adr[1] != adr[0] + 3:  # a user's MJCF may have sensors of its own before them
+            raise AssertionError("mujoco_plant: the force and torque sensors are not adjacent")
+        self._reading = d.sensordata[adr[0] : adr[0] + 6]
         # MuJoCo resets a blown-up state (to the initial one: finite) and counts a warning
         bad = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL")
         self._warnings = [d.warning[int(getattr(mj.mjtWarning, w))] for w in bad]
+        # MjData's attributes make a new view at each access: a period takes them once here
+        self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
+        self._sensed = math.nan  # the time sense() applied the forces at, for this state
         self._sensor = sensor_params(robot, SensorConfig(robot.ee_frame, "wrench_by_arm"))
         self._rows = np.array(robot.rows, dtype=np.int64)
         self._f, self._p, self._dp = np.zeros(m), np.zeros(m), np.zeros(m)
@@ -194,13 +213,16 @@ class MujocoPlant:
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """The arm at q (nq,) in Pinocchio's coordinates, v (n,)."""
         to_mujoco(self.joints, q, self.data.qpos)
-        self.data.qvel[:] = v
+        self.data.qvel[self.joints.dof] = v
         self.q[:] = q
+        self._sensed = math.nan
 
     @property
     def v(self) -> np.ndarray:
-        """(n,) [rad/s or m/s]: MuJoCo's qvel, which is Pinocchio's v."""
-        return self.data.qvel
+        """(n,) [rad/s or m/s]: Pinocchio's v from MuJoCo's qvel (qvel itself where they
+        are the same)."""
+        J = self.joints
+        return self.data.qvel if J.same else self.data.qvel[J.dof]
 
     def _apply(self, t: float) -> None:
         """xfrc_applied at t from the kinematics in data: the person's force at the tool,
@@ -209,7 +231,7 @@ class MujocoPlant:
         code, fp, state = self._force
         if state:  # the person's force reads the end effector: Pinocchio's kinematics
             p, J = self.robot.kinematics(self.q)
-            self._p[:], self._dp[:] = p, J @ self.data.qvel
+            self._p[:], self._dp[:] = p, J @ self.v
         xfrc, at, com = self._tool
         self._tool_wrench(code, fp, t, self._p, self._dp, self._rows, at, com, self._f, xfrc)
         if self._contact_wrench is not None and self._contact is not None:
@@ -222,6 +244,7 @@ class MujocoPlant:
         mj, d = self._mj, self.data
         mj.mj_kinematics(self.model, d)  # the points the forces are applied at
         self._apply(t)
+        self._sensed = t
         mj.mj_forward(self.model, d)
         oR, op = self._link
         self._convert(self._sensor, oR, op, self._tool[1], self._reading, out)
@@ -229,15 +252,25 @@ class MujocoPlant:
     def step(self, t: float, tau: np.ndarray, dt: float) -> bool:
         """One control period from t with tau (n,) [N m] held; False when the state blew
         up (MuJoCo then resets it to the initial state, with a warning)."""
-        mj, d = self._mj, self.data
-        before = sum(w.number for w in self._warnings)
-        d.qfrc_applied[:] = tau
+        mj, model, d, J = self._mj, self.model, self.data, self.joints
+        w0, w1, w2 = self._warnings
+        before = w0.number + w1.number + w2.number
+        if J.same:
+            self._qfrc[:] = tau
+        else:
+            self._qfrc[:] = 0.0
+            self._qfrc[J.dof] = tau
         h = dt / self.substeps
         for i in range(self.substeps):
-            if i > 0:
-                mj.mj_kinematics(self.model, d)
-            self._apply(t + i * h)
-            mj.mj_step(self.model, d)
-            to_pinocchio(self.joints, d.qpos, self.q)
-        reset = sum(w.number for w in self._warnings) != before
-        return not reset and bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+            # at t, sense() has applied the forces for this state, on its kinematics
+            if i > 0 or self._sensed != t:
+                mj.mj_kinematics(model, d)
+                self._apply(t + i * h)
+            mj.mj_step(model, d)
+            to_pinocchio(J, self._qpos, self.q)
+        self._sensed = math.nan
+        # MuJoCo checks the state and the acceleration in each step (and resets on a bad
+        # one); a last step that overflows shows in the sum (a list's: numpy's small-array
+        # reductions cost more than the step's arithmetic)
+        finite = math.isfinite(sum(self._qpos.tolist()) + sum(self._qvel.tolist()))
+        return w0.number + w1.number + w2.number == before and finite

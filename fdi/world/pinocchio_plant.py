@@ -1,8 +1,8 @@
 """The reference plant: the same equations as ``fdi.world.plant.plant_step``, integrated
-the same way (classical RK4, the torque held), with Pinocchio's ``aba`` for the dynamics
-and its joint Jacobians for a contact. It shares the friction and the interaction force
-kernels with the compiled plant, and is what that plant is tested against; the Pinocchio
-engine (``fdi.sim.pinocchio_engine``) runs it.
+the same way (classical RK4 or semi-implicit Euler, the torque held), with Pinocchio's
+``aba`` for the dynamics and its joint Jacobians for a contact. It shares the friction and
+the interaction force kernels with the compiled plant, and is what that plant is tested
+against; the Pinocchio engine (``fdi.sim.pinocchio_engine``) runs it.
 """
 
 from __future__ import annotations
@@ -74,7 +74,8 @@ class Plant:
     def step(
         self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, force: tuple
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(q, v) after one control period dt [s] from t with tau held (RK4)."""
+        """(q, v) after one control period dt [s] from t with tau held (RK4, or
+        semi-implicit Euler)."""
         r = self.robot
         h = dt / self.params.substeps
         h2, h6 = 0.5 * h, h / 6.0
@@ -82,6 +83,10 @@ class Plant:
         for i in range(self.params.substeps):
             ti = t + i * h
             a1 = acc(ti, q, v, tau, force)
+            if self.params.semi_implicit:  # v first, then q moved by the new v
+                v = v + h * a1
+                q = r.integrate(q, v, h)
+                continue
             v2 = v + h2 * a1
             a2 = acc(ti + h2, r.integrate(q, v, h2), v2, tau, force)
             v3 = v + h2 * a2

@@ -3,7 +3,8 @@
 It is the nominal URDF with, on top: Coulomb friction that opposes motion (the paper's
 uncertainty, Section 5.1, with the physical sign), an optional uniform mass/inertia scaling
 (a parameter error), the URDF's position limits as stiff stops (``fdi.world.joint_limits``)
-and the interaction force. It is integrated with classical RK4
+and the interaction force. It is integrated with classical RK4 (or, with
+``plant.integrator: semi_implicit``, semi-implicit Euler: one evaluation a substep)
 substeps inside each control period, the torque held (zero-order hold), configurations
 advanced on the joint manifold so that continuous joints stay on it.
 
@@ -15,13 +16,10 @@ against. They share the friction, the stops and the interaction force kernels.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
-from ..core.bounds import check_mass_scale, check_substeps
-from ..core.errors import ConfigError
-from ..core.frozen import record
 from ..core.jit import as_array, kernel
 from ..model.rigid_body import (
     RigidBody,
@@ -33,18 +31,13 @@ from ..model.rigid_body import (
     point_force_torque,
 )
 from ..model.robot import Robot
-from ..model.stiffness import Stiffness, stiffness
+from ..model.stiffness import RK4_LIMIT, SEMI_IMPLICIT_LIMIT, Stiffness, stiffness
 from .contact import ContactParams, contact_force, no_contact
 from .interaction import interaction_force
 from .joint_limits import JointStops, limit_torque, no_stops
-from .names import PLANT_ENGINES
-
-if TYPE_CHECKING:
-    from ..core.schema import Section
+from .plant_config import PlantConfig
 
 __all__ = [
-    "PLANT_ENGINES",
-    "PlantConfig",
     "PlantParams",
     "PlantWork",
     "friction_torque",
@@ -52,72 +45,6 @@ __all__ = [
     "plant_step",
     "plant_stiffness",
 ]
-
-
-@record
-class PlantConfig:
-    """The true arm: the nominal model plus what the nominal model does not know.
-
-    coulomb_positive, coulomb_negative: Coulomb friction magnitude for v > 0 and v < 0,
-        (n,) [N m]; the torque opposes motion: -f_C tanh(v / coulomb_velocity).
-    coulomb_velocity: regularisation speed of sign(v) [rad/s].
-    mass_scale: every link's mass and inertia multiplied by this (parameter error).
-    force_noise_std: white noise on the force sensor, (m,) [N].
-    velocity_noise_std: white noise on the measured joint velocity, (n,) [rad/s].
-    substeps: RK4 substeps per control period; 0 for 'auto' (from ``fdi.model.stiffness.stiffness``
-        at the initial posture).
-    joint_limits: the URDF's position limits act as stops (``fdi.world.joint_limits``);
-        False lets the joints pass them, as before the stops existed.
-    engine: who integrates the true arm: ``pinocchio`` (fdi's own plant) or ``mujoco``
-        (``fdi.world.mujoco_plant``: MuJoCo's dynamics, friction loss, limits and F/T sensor).
-    armature: rotor inertia added to each joint's diagonal of M, (n,) [kg m^2]; MuJoCo
-        only (fdi's own plant has none); None is zero.
-    """
-
-    coulomb_positive: np.ndarray  # (n,)
-    coulomb_negative: np.ndarray  # (n,)
-    coulomb_velocity: float
-    mass_scale: float
-    force_noise_std: np.ndarray  # (m,)
-    velocity_noise_std: np.ndarray  # (n,)
-    substeps: int
-    joint_limits: bool = True
-    engine: str = "pinocchio"
-    armature: np.ndarray | None = None  # (n,)
-
-    @classmethod
-    def parse(cls, sec: Section, n: int, m: int) -> PlantConfig:
-        """The ``plant`` section for an arm of n joints and m task axes."""
-        c = sec.section("coulomb", required=False)
-        pos = c.vector("positive", n, 0.0, nonneg=True)
-        neg = c.vector("negative", n, pos.tolist(), nonneg=True)
-        velocity = c.number("velocity", 0.01, positive=True)
-        scale = sec.number("mass_scale", 1.0, positive=True)
-        check_mass_scale(scale)
-        armature = sec.vector("armature", n, 0.0, nonneg=True)
-        plant = cls(
-            coulomb_positive=pos,
-            coulomb_negative=neg,
-            coulomb_velocity=velocity,
-            mass_scale=scale,
-            force_noise_std=sec.vector("force_noise_std", m, 0.0, nonneg=True),
-            velocity_noise_std=sec.vector("velocity_noise_std", n, 0.0, nonneg=True),
-            substeps=0
-            if sec.raw("substeps", 1) == "auto"
-            else sec.integer("substeps", 1, minimum=1),
-            joint_limits=sec.boolean("joint_limits", True),
-            engine=sec.choice("engine", PLANT_ENGINES, "pinocchio"),
-            armature=armature,
-        )
-        check_substeps(plant.substeps, sec.key("substeps"))
-        if plant.engine != "mujoco" and np.any(armature):
-            raise ConfigError(
-                f"{sec.key('armature')}: got {armature.tolist()}, expected zeros: "
-                "fdi's own plant has no rotor inertia (it needs plant.engine: mujoco)"
-            )
-        c.done()
-        sec.done()
-        return plant
 
 
 class PlantParams(NamedTuple):
@@ -133,6 +60,7 @@ class PlantParams(NamedTuple):
     substeps: int
     contact: ContactParams  # a person touching the arm away from the sensor (fdi.world.contact)
     stops: JointStops  # the position limits (fdi.world.joint_limits)
+    semi_implicit: bool = False  # the integrator: semi-implicit Euler, else RK4
 
 
 class PlantWork(NamedTuple):
@@ -163,7 +91,8 @@ def plant_stiffness(robot: Robot, cfg: PlantConfig, q: np.ndarray, dt: float) ->
     coulomb = np.maximum(cfg.coulomb_positive, cfg.coulomb_negative)
     if cfg.engine == "mujoco":
         coulomb = np.zeros_like(coulomb)
-    return stiffness(robot, coulomb, cfg.coulomb_velocity, q, dt)
+    limit = SEMI_IMPLICIT_LIMIT if cfg.integrator == "semi_implicit" else RK4_LIMIT
+    return stiffness(robot, coulomb, cfg.coulomb_velocity, q, dt, limit)
 
 
 def plant_params(
@@ -193,6 +122,7 @@ def plant_params(
         int(sub),
         contact if contact is not None else no_contact(),
         stops if stops is not None else no_stops(n),
+        cfg.integrator == "semi_implicit",
     )
 
 
@@ -283,7 +213,8 @@ def plant_step(
     tau: np.ndarray,
     dt: float,
 ) -> bool:
-    """Advance (q, v) in place from t over one control period dt [s] with tau held (RK4).
+    """Advance (q, v) in place from t over one control period dt [s] with tau held (RK4,
+    or semi-implicit Euler when ``P.semi_implicit``).
 
     False if the mass matrix stopped being positive definite (a non-finite state)."""
     n = v.shape[0]
@@ -293,6 +224,11 @@ def plant_step(
     for sub in range(P.substeps):
         ti = t + sub * h
         ok &= _acceleration(rb, w, T, P, W, force_code, force_p, force_state, ti, q, v, tau, W.a1)
+        if P.semi_implicit:  # v first, then q moved by the new v
+            for j in range(n):
+                v[j] = v[j] + h * W.a1[j]
+            integrate(rb, q, v, h, q)
+            continue
         for j in range(n):
             W.v2[j] = v[j] + h2 * W.a1[j]
         integrate(rb, q, v, h2, W.q2)
