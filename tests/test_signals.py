@@ -116,3 +116,36 @@ def test_an_interrupt_inside_the_cluster_start_leaves_no_exit_traceback(tmp_path
     )
     assert done.returncode == 0, done.stderr
     assert done.stderr.strip().splitlines() == ["interrupted"], done.stderr
+
+
+HELD_IMPORT = """
+import os, signal, sys
+
+class Kick:  # SIGTERM at the very start of numba's import
+    def find_spec(self, name, path=None, target=None):
+        if name == "numba":
+            sys.meta_path.remove(self)
+            os.kill(os.getpid(), signal.SIGTERM)
+        return None
+
+def stop(signum, frame):
+    raise KeyboardInterrupt
+
+signal.signal(signal.SIGTERM, stop)
+sys.meta_path.insert(0, Kick())
+try:
+    import fdi.core.jit
+except KeyboardInterrupt:
+    numba = sys.modules.get("numba")
+    print("after" if numba is not None and hasattr(numba, "njit") else "inside")
+"""
+
+
+def test_a_signal_during_numbas_import_waits_for_the_import_to_end():
+    # numba's C extensions print an interrupted import's error themselves (PyErr_Print,
+    # the extra line a busy CI run saw): the signal is held until numba has loaded
+    proc = subprocess.run(
+        [sys.executable, "-c", HELD_IMPORT], capture_output=True, text=True, timeout=120
+    )
+    assert proc.stdout.strip() == "after", proc.stdout + proc.stderr
+    assert proc.stderr == ""

@@ -25,8 +25,9 @@ from typing import Any
 
 from .._version import __version__
 from ..core.errors import ConfigError, FdiError
+from ..core.signals import deferred_signals
 from ..io.atomic import write_json
-from ..io.run_folder import deferred_signals, signal_received
+from ..io.run_folder import signal_received
 from .chunks import detect_chunk, error_text, run_chunk
 from .report import campaign_report
 from .spec import CampaignSpec, load_campaign

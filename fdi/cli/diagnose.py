@@ -11,8 +11,9 @@ from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
 from ..core.series import column_names
+from ..core.signals import deferred_signals
 from ..io.atomic import write_csv, write_json, write_npz
-from ..io.run_folder import RunFolder, deferred_signals
+from ..io.run_folder import RunFolder
 from .console import Parser, console, guarded, log
 
 if TYPE_CHECKING:  # the heavy layers load when a diagnosis starts, not for --help

@@ -11,8 +11,9 @@ from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
 from ..core.series import column_names
+from ..core.signals import deferred_signals
 from ..io.atomic import write_csv, write_json, write_npz
-from ..io.run_folder import RunFolder, deferred_signals
+from ..io.run_folder import RunFolder
 from ..sim.names import ENGINES, SCENARIOS
 from ..world.names import PLANT_ENGINES
 

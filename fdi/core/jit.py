@@ -23,9 +23,15 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
-from numba import njit
+
+from .signals import deferred_signals
+
+# numba's C extensions print an interrupted import's error to stderr themselves
+# (PyErr_Print), before fdi's handler can make it one line: a signal waits for the import
+with deferred_signals():
+    import numba
+    from numba import njit
 
 __all__ = [
     "CACHE_DIR",

@@ -8,9 +8,9 @@ folder (``.<name>.lock``, an advisory lock the system releases when the process 
 a second run out; a run that was killed leaves only hidden leftovers, which the next run
 removes. A folder that holds anything but an earlier run of fdi is never replaced.
 
-``deferred_signals`` holds SIGINT and SIGTERM while a finished piece is written, so an
-interrupt lands between pieces; ``Interrupted`` is raised for SIGTERM as KeyboardInterrupt
-is for SIGINT. docs/reliability.md lists the guarantees.
+``fdi.core.signals.deferred_signals`` holds SIGINT and SIGTERM while a finished piece is
+written, so an interrupt lands between pieces; ``Interrupted`` is raised for SIGTERM as
+KeyboardInterrupt is for SIGINT. docs/reliability.md lists the guarantees.
 """
 
 from __future__ import annotations
@@ -26,12 +26,13 @@ import shutil
 import signal
 import stat
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
 from typing import Any
 
 from ..core.errors import FdiError
+from ..core.signals import deferred_signals
 
 # not POSIX: no lock, the rest holds
 fcntl = importlib.import_module("fcntl") if importlib.util.find_spec("fcntl") else None
@@ -40,7 +41,6 @@ __all__ = [
     "FolderError",
     "Interrupted",
     "RunFolder",
-    "deferred_signals",
     "exit_code",
     "signal_received",
     "terminate_as_interrupt",
@@ -103,37 +103,6 @@ def terminate_as_interrupt() -> None:
     with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
         signal.signal(signal.SIGTERM, _interrupt)
         signal.signal(signal.SIGINT, _interrupt)
-
-
-@contextlib.contextmanager
-def deferred_signals() -> Iterator[None]:
-    """SIGINT and SIGTERM wait until the block is done, then act as they would have.
-
-    Python runs signal handlers in the main thread whichever thread the system delivered
-    the signal to, so a thread's signal mask would not defer them: the handlers are
-    swapped for one that notes the signal, and the noted one is acted on at the end.
-    """
-    noted: list[signal.Signals] = []
-    sigs = (signal.SIGINT, signal.SIGTERM)
-    try:
-        old = {
-            s: signal.signal(s, lambda signum, frame: noted.append(signal.Signals(signum)))
-            for s in sigs
-        }
-    except ValueError:  # not the main thread: signals are not seen here anyway
-        yield
-        return
-    try:
-        yield
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
-        if noted:
-            handler = old[noted[0]]
-            if callable(handler):
-                handler(noted[0], None)
-            elif handler == signal.SIG_DFL:  # the default: the system's own action
-                signal.raise_signal(noted[0])
 
 
 def _is_fdi_run(folder: Path) -> bool:

@@ -143,6 +143,9 @@ class MujocoPlant:
         self.arm: MujocoArm = arm
         self.model: Any = arm.model
         d = self.data = mj.MjData(self.model)
+        # MjData's attributes make a new view at each access: a period takes them once here
+        self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
+        self._sensed = math.nan  # the time sense() applied the forces at, for this state
         self.joints = arm.joints
         self.q = np.array(q0, dtype=float)  # (nq,) Pinocchio's coordinates of qpos
         self.set_state(q0, v0)
@@ -165,9 +168,6 @@ class MujocoPlant:
         # MuJoCo resets a blown-up state (to the initial one: finite) and counts a warning
         bad = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL")
         self._warnings = [d.warning[int(getattr(mj.mjtWarning, w))] for w in bad]
-        # MjData's attributes make a new view at each access: a period takes them once here
-        self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
-        self._sensed = math.nan  # the time sense() applied the forces at, for this state
         self._sensor = sensor_params(robot, SensorConfig(robot.ee_frame, "wrench_by_arm"))
         self._rows = np.array(robot.rows, dtype=np.int64)
         self._f, self._p, self._dp = np.zeros(m), np.zeros(m), np.zeros(m)
@@ -212,8 +212,8 @@ class MujocoPlant:
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """The arm at q (nq,) in Pinocchio's coordinates, v (n,)."""
-        to_mujoco(self.joints, q, self.data.qpos)
-        self.data.qvel[self.joints.dof] = v
+        to_mujoco(self.joints, q, self._qpos)
+        self._qvel[self.joints.dof] = v
         self.q[:] = q
         self._sensed = math.nan
 
@@ -222,7 +222,7 @@ class MujocoPlant:
         """(n,) [rad/s or m/s]: Pinocchio's v from MuJoCo's qvel (qvel itself where they
         are the same)."""
         J = self.joints
-        return self.data.qvel if J.same else self.data.qvel[J.dof]
+        return self._qvel if J.same else self._qvel[J.dof]
 
     def _apply(self, t: float) -> None:
         """xfrc_applied at t from the kinematics in data: the person's force at the tool,
