@@ -38,6 +38,7 @@ __all__ = [
     "JointMap",
     "ModelAgreement",
     "MujocoArm",
+    "angle_box",
     "generated_arm",
     "import_mujoco",
     "joint_kind",
@@ -216,6 +217,15 @@ def quaternion(R: np.ndarray) -> np.ndarray:
     return np.array([q.w, q.x, q.y, q.z])
 
 
+def angle_box(robot: Robot, J: JointMap) -> tuple[np.ndarray, np.ndarray]:
+    """Where random test postures are drawn: each joint's angle (n,) within its limits, or
+    in [-pi, pi] where it has none or is continuous."""
+    lo, hi = robot.limits
+    lo = np.where(np.isfinite(lo[J.iq]) & ~J.unbounded, lo[J.iq], -np.pi)
+    hi = np.where(np.isfinite(hi[J.iq]) & ~J.unbounded, hi[J.iq], np.pi)
+    return lo, hi
+
+
 class ModelAgreement(NamedTuple):
     """The largest relative differences of MuJoCo's terms from Pinocchio's over the states
     tried: M, g and the Coriolis and centrifugal torque C(q, v) v."""
@@ -238,9 +248,7 @@ def model_agreement(
     mm, J = arm.model, arm.joints
     md = mujoco.MjData(mm)
     rng = np.random.default_rng(seed)
-    lo, hi = robot.limits
-    lo = np.where(np.isfinite(lo[J.iq]) & ~J.unbounded, lo[J.iq], -np.pi)
-    hi = np.where(np.isfinite(hi[J.iq]) & ~J.unbounded, hi[J.iq], np.pi)
+    lo, hi = angle_box(robot, J)
     M = np.zeros((mm.nv, mm.nv))
     worst = np.zeros(3)
     q = np.zeros(robot.nq)

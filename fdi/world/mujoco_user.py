@@ -35,6 +35,7 @@ from .mujoco_model import (
     SENSOR_SITE,
     JointMap,
     MujocoArm,
+    angle_box,
     import_mujoco,
     joint_kind,
     quaternion,
@@ -176,9 +177,7 @@ def _frames(robot: Robot, mm: Any, J: JointMap, bodies: list[int], name: str) ->
     md = mj.MjData(mm)
     data = pin.Data(robot.model)
     rng = np.random.default_rng(0)
-    lo, hi = robot.limits
-    lo = np.where(np.isfinite(lo[J.iq]) & ~J.unbounded, lo[J.iq], -np.pi)
-    hi = np.where(np.isfinite(hi[J.iq]) & ~J.unbounded, hi[J.iq], np.pi)
+    lo, hi = angle_box(robot, J)
     q = np.zeros(robot.nq)
     rel: list[pin.SE3] = []
     for trial in range(3):
