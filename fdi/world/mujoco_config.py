@@ -1,7 +1,7 @@
 """The plant keys that only MuJoCo reads: a user's MJCF, its joint map and collisions.
 
-Read with the rest of the ``plant`` section (``fdi.world.plant.PlantConfig``) but kept here,
-since they describe a MuJoCo model and mean nothing to fdi's own plant: each is refused
+Read with the rest of the ``plant`` section (``fdi.world.plant_config.PlantConfig``) but kept
+here, since they describe a MuJoCo model and mean nothing to fdi's own plant: each is refused
 unless ``plant.engine: mujoco``. Nothing here imports ``mujoco``.
 """
 

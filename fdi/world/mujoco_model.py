@@ -100,18 +100,27 @@ class JointMap(NamedTuple):
     same: bool  # q is qpos and v is qvel: the conversions are copies
 
 
-def joint_map(robot: Robot) -> JointMap:
-    """The map of the MJCF fdi writes: its bodies in Pinocchio's joint order."""
+def joint_map(
+    robot: Robot,
+    qposadr: np.ndarray | None = None,  # (n,) int: MuJoCo's qpos address of joint j
+    dofadr: np.ndarray | None = None,  # (n,) int: MuJoCo's qvel address of joint j
+) -> JointMap:
+    """The map between Pinocchio's joints 1..n (in order) and MuJoCo's, given each joint's
+    MuJoCo addresses; None for the MJCF fdi writes, whose bodies are in Pinocchio's joint
+    order (the addresses are Pinocchio's v indices)."""
     joints = [robot.model.joints[j] for j in range(1, robot.model.njoints)]
+    iq = np.array([J.idx_q for J in joints], dtype=np.int64)
+    vidx = np.array([J.idx_v for J in joints], dtype=np.int64)
     unbounded = np.array([J.nq == 2 for J in joints], dtype=bool)
-    iv = np.array([J.idx_v for J in joints], dtype=np.int64)
-    return JointMap(
-        np.array([J.idx_q for J in joints], dtype=np.int64),
-        iv,
-        np.arange(robot.nv, dtype=np.int64),
-        unbounded,
-        not unbounded.any(),
+    iv = vidx if qposadr is None else np.asarray(qposadr, dtype=np.int64)
+    dof = np.zeros(robot.nv, dtype=np.int64)
+    dof[vidx] = vidx if dofadr is None else np.asarray(dofadr, dtype=np.int64)
+    same = (
+        not unbounded.any()
+        and bool(np.array_equal(iv, iq))
+        and bool(np.array_equal(dof, np.arange(robot.nv)))
     )
+    return JointMap(iq, iv, dof, unbounded, same)
 
 
 class MujocoArm(NamedTuple):

@@ -38,6 +38,7 @@ from .mujoco_model import (
     angle_box,
     import_mujoco,
     joint_kind,
+    joint_map,
     quaternion,
     to_pinocchio,
 )
@@ -120,7 +121,7 @@ def user_arm(
         )
     by_urdf = {u: name for name, u in pairs.items()}
     ids = [mm.joint(by_urdf[u]).id for u in urdf]
-    J = _joint_map(robot, mm, ids)
+    J = joint_map(robot, mm.jnt_qposadr[ids], mm.jnt_dofadr[ids])
     bodies = [int(mm.jnt_bodyid[i]) for i in ids]
     frames = _frames(robot, mm, J, bodies, path.name)
     ee = model.frames[robot.frame_id]
@@ -150,24 +151,6 @@ def _compile(spec: Any, name: str) -> Any:
         return spec.compile()
     except Exception as exc:
         raise ConfigError(f"plant.mjcf: MuJoCo could not compile {name}: {exc}") from exc
-
-
-def _joint_map(robot: Robot, mm: Any, ids: list[int]) -> JointMap:
-    """Pinocchio's joint j (1-based) is MuJoCo's joint ids[j - 1]."""
-    joints = [robot.model.joints[j] for j in range(1, robot.model.njoints)]
-    iq = np.array([J.idx_q for J in joints], dtype=np.int64)
-    iv = np.array([mm.jnt_qposadr[i] for i in ids], dtype=np.int64)
-    dof = np.zeros(robot.nv, dtype=np.int64)
-    for J, i in zip(joints, ids, strict=True):
-        dof[J.idx_v] = mm.jnt_dofadr[i]
-    unbounded = np.array([J.nq == 2 for J in joints], dtype=bool)
-    same = (
-        not unbounded.any()
-        and mm.nq == robot.nq
-        and bool(np.array_equal(iv, iq))
-        and bool(np.array_equal(dof, np.arange(robot.nv)))
-    )
-    return JointMap(iq, iv, dof, unbounded, same)
 
 
 def _frames(robot: Robot, mm: Any, J: JointMap, bodies: list[int], name: str) -> list[pin.SE3]:
