@@ -16,7 +16,7 @@ import mujoco
 
 import fdi
 from fdi.core.jit import entry_point
-from fdi.sim.compiled_engine import sample
+from fdi.sim.compiled_engine import advance
 from fdi.sim.mujoco_engine import mujoco_plant
 from fdi.sim.setup import build_run
 
@@ -39,10 +39,15 @@ def main() -> None:
     cfg = fdi.load_config(CONFIGS / f"{args.arm}.yaml", ["plant.engine=mujoco"])
     setup = build_run(cfg, "fault")
     R, plant = setup.run, mujoco_plant(setup)
-    run = entry_point(sample, R, 0)
+    run = entry_point(advance, R, 0)  # one sample of a sensed run per call
+
+    def one_sample(k: int) -> None:
+        R.status[0] = k
+        run(R, k + 1)
+
     f, tau, dt = R.state.f_true, R.state.ctrl.tau, cfg.simulation.dt
     costs = {
-        "fdi's compiled sample": per_call(lambda k: run(R, k)),
+        "fdi's compiled sample": per_call(one_sample),
         "the sensor's read (kinematics, forces, forward, conversion)": per_call(
             lambda k: plant.sense(k * dt, f)
         ),

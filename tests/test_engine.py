@@ -107,3 +107,34 @@ def test_a_first_call_that_compiles_says_so_and_one_that_loads_says_nothing(capl
     with compile_notice(after=5.0):
         pass  # a cache load: quicker than `after`
     assert caplog.records == []
+
+
+def test_a_kernel_compiled_for_kernels_only_refuses_a_python_call():
+    # without its CPython wrapper, a call from Python would jump into code that expects
+    # unboxed arguments (a crash); the dispatcher refuses it with one line instead
+    from fdi.core.errors import FdiError
+    from fdi.core.linalg import norm2
+
+    with pytest.raises(FdiError) as e:
+        norm2(np.ones(3))
+    assert str(e.value) == (
+        "fdi.core.linalg.norm2 is compiled to be called from fdi's kernels only; call the "
+        "Python function that wraps it, or its .py_func"
+    )
+    assert norm2.py_func(np.ones(4)) == 2.0  # the maths itself, in Python
+
+
+def test_a_run_whose_plant_is_outside_takes_one_sample_per_call():
+    # the MuJoCo engine's loop: advance samples once and leaves the plant to its caller
+    from fdi.sim.compiled_engine import advance
+    from fdi.sim.run import OK
+    from fdi.sim.setup import build_run
+
+    R = build_run(fdi.load_config(CONFIGS / "reyes_kelly.yaml"), "fault").run
+    sensed = R._replace(params=R.params._replace(sensed=True))
+    q0 = R.q.copy()
+    advance(sensed, R.params.steps)
+    assert R.status[0] == 1 and R.status[1] == OK
+    assert np.array_equal(R.q, q0) and np.array_equal(R.q_prev, q0)  # the plant not moved
+    advance(R, 3)  # the same run, its plant inside: two more samples and periods
+    assert R.status[0] == 3 and not np.array_equal(R.q, q0)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..core.frozen import record
-from ..core.jit import kernel
+from ..core.jit import subkernel
 from ..core.schema import REQUIRED
 
 if TYPE_CHECKING:
@@ -87,7 +87,7 @@ def new_accommodation_state(m: int) -> np.ndarray:
     return np.zeros(3 + 2 * m)
 
 
-@kernel
+@subkernel
 def accommodate(
     P: AccommodationParams,
     state: np.ndarray,

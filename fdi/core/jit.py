@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import FdiError
 from .signals import deferred_signals
 
 # numba's C extensions print an interrupted import's error to stderr themselves
@@ -32,6 +33,7 @@ from .signals import deferred_signals
 with deferred_signals():
     import numba
     from numba import njit
+    from numba.core.registry import CPUDispatcher
 
 __all__ = [
     "CACHE_DIR",
@@ -40,6 +42,7 @@ __all__ = [
     "entry_point",
     "kernel",
     "source_digest",
+    "subkernel",
 ]
 
 log = logging.getLogger("fdi")
@@ -81,8 +84,42 @@ CACHE_DIR = _cache_dir()
 # read by numba when each kernel below is decorated, so it must be set before them
 numba.config.CACHE_DIR = CACHE_DIR  # type: ignore[attr-defined]  # set by numba at run time
 
-# _nrt is numba's private switch of its reference counting (checked on the pinned versions)
-kernel = njit(cache=True, nogil=True, _nrt=False)  # type: ignore[call-overload]
+# _nrt is numba's private switch of its reference counting (checked on the pinned versions).
+# No C-callback wrapper: nothing takes a kernel's address, and the wrapper of a function
+# of records is as large as the function.
+_OPTIONS: dict[str, Any] = {"nogil": True, "_nrt": False, "no_cfunc_wrapper": True}
+kernel = njit(cache=True, **_OPTIONS)
+
+
+class _KernelOnly(CPUDispatcher):
+    """A kernel without a Python entry: numba calls it from other kernels only.
+
+    Its CPython wrapper would unbox every array of its record arguments, and compiling
+    those wrappers (and their machine code) was a large share of the first compile
+    (docs/engine.md, "The first compile"). Calling it from Python would jump into code
+    that expects unboxed arguments, so that is refused here.
+    """
+
+    def __call__(self, *args: object, **kwargs: object) -> Any:
+        f = self.py_func
+        raise FdiError(
+            f"{f.__module__}.{f.__qualname__} is compiled to be called from fdi's kernels "
+            "only; call the Python function that wraps it, or its .py_func"
+        )
+
+
+def subkernel(func: Any) -> Any:
+    """Compile ``func`` as ``kernel`` does, without its Python entry (``_KernelOnly``):
+    for the kernels that only other kernels call."""
+    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # set by numba at run time
+        return func
+    dispatcher = _KernelOnly(
+        py_func=func,
+        locals={},
+        targetoptions={"nopython": True, "no_cpython_wrapper": True, **_OPTIONS},
+    )
+    dispatcher.enable_caching()
+    return dispatcher
 
 
 def as_array(a: object, dtype: type = float) -> np.ndarray:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .jit import kernel
+from .jit import kernel, subkernel
 
 __all__ = [
     "cho_inverse",
@@ -89,7 +89,7 @@ def cho_inverse(L: np.ndarray, Ainv: np.ndarray) -> None:
             Ainv[i, j] = Ainv[j, i]
 
 
-@kernel
+@subkernel
 def norm2(x: np.ndarray) -> float:
     """The Euclidean norm of a vector."""
     s = 0.0

@@ -23,7 +23,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 from ..core.linalg import cho_inverse, cho_solve, cholesky, log3
 from .spatial import (
     PRISMATIC,
@@ -218,7 +218,7 @@ def difference(rb: RigidBody, q0: np.ndarray, q1: np.ndarray, out: np.ndarray) -
             out[iv] = q1[iq] - q0[iq]
 
 
-@kernel
+@subkernel
 def world_axis(oR: np.ndarray, axis: np.ndarray, j: int) -> tuple[float, float, float]:
     """Joint j's axis in the world frame, from its world placement oR[j]."""
     a0, a1, a2 = axis[j, 0], axis[j, 1], axis[j, 2]
@@ -290,7 +290,7 @@ def frame(rb: RigidBody, w: RigidBodyWork, out: Terms, with_acc: bool) -> None:
         jdv[k] = s6[3, rows[k]]
 
 
-@kernel
+@subkernel
 def joint_jacobians(rb: RigidBody, w: RigidBodyWork, out: np.ndarray) -> None:
     """out (nj - 1, 6, nv): the world-aligned Jacobian of each joint's origin (Pinocchio's
     getJointJacobian, LOCAL_WORLD_ALIGNED), from the placements in w."""

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 
 __all__ = [
     "PRISMATIC",
@@ -103,7 +103,7 @@ class Terms(NamedTuple):
 # row numbers, never take a view (``a[i]``) inside a loop, and pass helpers plain arrays.
 # Every attribute read and every view costs a reference-count round trip, and those, not
 # the arithmetic, dominated the first version (0.9 us for the placements of two joints).
-@kernel
+@subkernel
 def placements(rb: RigidBody, q: np.ndarray, w: RigidBodyWork) -> None:
     """Joint placements in the parent frame (lR, lp) and in the world (oR, op)."""
     axis, PR, Pp, jtype, idx_q, parent = (
@@ -163,7 +163,7 @@ def placements(rb: RigidBody, q: np.ndarray, w: RigidBodyWork) -> None:
                 oR[i, r, c] = acc
 
 
-@kernel
+@subkernel
 def motion_inv(
     R: np.ndarray, p: np.ndarray, i: int, x: np.ndarray, xi: int, out: np.ndarray, oi: int
 ) -> None:
@@ -179,7 +179,7 @@ def motion_inv(
         out[oi, 3 + r] = R[i, 0, r] * x3 + R[i, 1, r] * x4 + R[i, 2, r] * x5
 
 
-@kernel
+@subkernel
 def _force_act_add(
     R: np.ndarray, p: np.ndarray, i: int, f: np.ndarray, fi: int, out: np.ndarray, oi: int
 ) -> None:
@@ -198,7 +198,7 @@ def _force_act_add(
     out[oi, 5] += R[i, 2, 0] * f3 + R[i, 2, 1] * f4 + R[i, 2, 2] * f5 + (p0 * fy - p1 * fx)
 
 
-@kernel
+@subkernel
 def _inertia_times(
     mass: np.ndarray,
     c: np.ndarray,
@@ -229,7 +229,7 @@ def _inertia_times(
     )
 
 
-@kernel
+@subkernel
 def _joint_motion(axis: np.ndarray, jtype: np.ndarray, i: int, out: np.ndarray, oi: int) -> None:
     """out[oi] = the joint's motion subspace S (6,) in its own frame."""
     a0, a1, a2 = axis[i, 0], axis[i, 1], axis[i, 2]
@@ -241,7 +241,7 @@ def _joint_motion(axis: np.ndarray, jtype: np.ndarray, i: int, out: np.ndarray, 
         out[oi, 3], out[oi, 4], out[oi, 5] = a0, a1, a2
 
 
-@kernel
+@subkernel
 def _dot6(a: np.ndarray, ai: int, b: np.ndarray, bi: int) -> float:
     return (
         a[ai, 0] * b[bi, 0]
@@ -290,7 +290,7 @@ def crba(rb: RigidBody, w: RigidBodyWork, M: np.ndarray) -> None:
             _add_inertia(cm, cl, ci, lR, lp, I2, par, i)
 
 
-@kernel
+@subkernel
 def _add_inertia(
     cm: np.ndarray,
     cl: np.ndarray,

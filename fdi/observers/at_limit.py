@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.jit import kernel
+from ..core.jit import subkernel
 from .pi_params import LIMIT_T, ObserverParams, ObserverState
 
 __all__ = ["at_joint_limit"]
 
 
-@kernel
+@subkernel
 def at_joint_limit(P: ObserverParams, S: ObserverState, t: float, q: np.ndarray) -> bool:
     """True if the sample at t [s] with configuration q (nq,) is held: a coordinate at or
     beyond its limit less the margin, now or within ``limit_hold`` before t."""

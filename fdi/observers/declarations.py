@@ -36,7 +36,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 
 __all__ = [
     "DEFAULT_MARGIN",
@@ -132,7 +132,7 @@ def new_declaration_state(n: int, m: int) -> DeclarationState:
     )  # fmt: skip
 
 
-@kernel
+@subkernel
 def declaration_step(
     P: DeclarationParams,
     S: DeclarationState,
@@ -212,7 +212,7 @@ def declaration_step(
     return jump
 
 
-@kernel
+@subkernel
 def _mark(sc: np.ndarray, count: int, first: int, t: float) -> None:
     """One more sample where a declaration did not hold, at t [s] (the first one kept)."""
     sc[count] += 1.0
@@ -220,7 +220,7 @@ def _mark(sc: np.ndarray, count: int, first: int, t: float) -> None:
         sc[first] = t
 
 
-@kernel
+@subkernel
 def count_jump(S: DeclarationState) -> None:
     """The pending jump counts against the declaration: it was no sensor fault's onset (an
     observer that does not judge jumps counts each at once)."""
@@ -258,7 +258,7 @@ def exceeded_count(sc: np.ndarray) -> float:
     return sc[RATE_N] - sc[PENDING] + sc[NOISE_N] + sc[VEL_N]
 
 
-@kernel
+@subkernel
 def _next_block(S: DeclarationState) -> None:
     """The block before the one that ended counts if neither held an event; the one that
     ended becomes the one before."""
@@ -281,7 +281,7 @@ def _next_block(S: DeclarationState) -> None:
     sc[CUR_NOISE_T] = sc[CUR_VEL_T] = math.nan
 
 
-@kernel
+@subkernel
 def _commit(
     S: DeclarationState, noise: np.ndarray, velocity: np.ndarray, nn: int, nt: int, vn: int
 ) -> None:
@@ -301,7 +301,7 @@ def _commit(
             sc[VEL_T] = sc[vn + 1]
 
 
-@kernel
+@subkernel
 def excuse_jump(S: DeclarationState) -> None:
     """The last jump proved to be a sensor fault's onset: not a force faster than declared,
     so neither counted nor reported as one."""

@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 
 __all__ = [
     "AMBIGUOUS",
@@ -64,7 +64,7 @@ def new_discrimination_work(n: int, m: int, links: int) -> DiscriminationWork:
     return DiscriminationWork(z(n), z(n), z((n, width)), z((n, width)), z(n), z(links))
 
 
-@kernel
+@subkernel
 def span_residual(A: np.ndarray, c: int, x: np.ndarray, Q: np.ndarray, r: np.ndarray) -> int:
     """Orthonormalise the first c columns of A into Q (modified Gram-Schmidt, twice, columns
     dependent to 1e-9 of their length dropped), and r = x - Q Q^T x. Returns the rank."""
@@ -124,7 +124,7 @@ def misfit(Q: np.ndarray, k: int, r: np.ndarray) -> float:
     return worst
 
 
-@kernel
+@subkernel
 def hypotheses(
     W: DiscriminationWork,
     residual: np.ndarray,

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 from ..model.rigid_body import Terms
 from .declarations import count_jump, declaration_step, excuse_jump
 from .discrimination import AMBIGUOUS, CONTACT, NONE, SENSOR_FAULT, hypotheses
@@ -109,7 +109,7 @@ def momentum_step(
         S.f_prev[k] = f[k]
 
 
-@kernel
+@subkernel
 def _restart(P: MomentumParams, S: MomentumState, T: Terms) -> None:
     """The filters start from this sample: the residual at zero, its bound at the part of
     the uncertainty known without a period, the anchor's prediction anew, no candidate."""
@@ -123,7 +123,7 @@ def _restart(P: MomentumParams, S: MomentumState, T: Terms) -> None:
     S.scal[HAS_CAND] = 0.0
 
 
-@kernel
+@subkernel
 def _filters(
     P: MomentumParams,
     S: MomentumState,
@@ -192,7 +192,7 @@ def _filters(
             S.unc_c[i] += a * (c_unc - S.unc_c[i])
 
 
-@kernel
+@subkernel
 def _judge(P: MomentumParams, S: MomentumState) -> None:
     """Judge the candidate jump: a bias when the residual follows its prediction and has
     left the real force's (where the anchor alone puts it), a real force when it does not
@@ -234,7 +234,7 @@ def _judge(P: MomentumParams, S: MomentumState) -> None:
             count_jump(S.declarations)
 
 
-@kernel
+@subkernel
 def _forget_anchor(S: MomentumState) -> None:
     for k in range(S.delta_a.shape[0]):
         S.delta_a[k] = S.ud_a[k] = 0.0
@@ -243,7 +243,7 @@ def _forget_anchor(S: MomentumState) -> None:
     S.scal[HAS_ANCHOR] = S.scal[CONFIRMED] = 0.0
 
 
-@kernel
+@subkernel
 def _instant(P: MomentumParams, S: MomentumState, T: Terms, t: float, v: np.ndarray) -> int:
     """This sample's diagnosis: what the anchor leaves of the residual, against the
     hypotheses when it is over its tolerance; the episode's link statistics."""
@@ -297,7 +297,7 @@ def _instant(P: MomentumParams, S: MomentumState, T: Terms, t: float, v: np.ndar
     return AMBIGUOUS if sensor else CONTACT
 
 
-@kernel
+@subkernel
 def _hold(P: MomentumParams, S: MomentumState, t: float, code: int) -> None:
     """Hold a change of the diagnosis once the new one lasted ``hold`` samples, and record
     it (its time: when it began)."""

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from ..core.jit import kernel
+from ..core.jit import subkernel
 from .pi_params import (
     DT_COEF,
     HAS_ACC,
@@ -25,7 +25,7 @@ from .pi_params import (
 __all__ = ["discrete_coefficients", "sampled_bound"]
 
 
-@kernel
+@subkernel
 def discrete_coefficients(P: ObserverParams, S: ObserverState, dt: float) -> None:
     """The discrete coefficients at period dt, recomputed only when dt changes."""
     if S.scal[DT_COEF] == dt:
@@ -51,7 +51,7 @@ def discrete_coefficients(P: ObserverParams, S: ObserverState, dt: float) -> Non
     S.scal[DT_COEF] = dt
 
 
-@kernel
+@subkernel
 def sampled_bound(P: ObserverParams, S: ObserverState, dt: float) -> None:
     """The sampled-data bound's drive (2n,), per component of e and in state units, and its
     direct part (docs/paper.md, "The sampled-data bound"):

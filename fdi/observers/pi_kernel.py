@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 from ..core.linalg import matmul, norm2, solve
 from ..model.rigid_body import RigidBody, RigidBodyWork, Terms, difference, terms
 from .at_limit import at_joint_limit
@@ -63,7 +63,7 @@ __all__ = ["NOT_FINITE", "NOT_PD", "OK", "RELAX", "observer_step", "stream_step"
 RELAX = 0.5
 
 
-@kernel
+@subkernel
 def _outside_dead_zone(P: ObserverParams, S: ObserverState, alpha: float) -> bool:
     """Whether the residual after a fraction alpha of the adaptation step is outside the
     dead zone (the step's effect on e_v is S.step per unit of alpha)."""
@@ -75,7 +75,7 @@ def _outside_dead_zone(P: ObserverParams, S: ObserverState, alpha: float) -> boo
     return r > threshold_value(P.dz_code, P.dz_p, S.eps_dz, S.direct, S.e_trial, r)
 
 
-@kernel
+@subkernel
 def _adapt(P: ObserverParams, S: ObserverState) -> None:
     """Eq. (17) over one period: w' = Gamma J M^-1 D_v(e), integrated exactly, with w's own
     ramp during the period fed back through e (the coupling of Eq. 19) and solved for,

@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..core.errors import FdiError
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 from ..model.robot import Robot
 from .pi_params import StreamPolicy
 
@@ -71,7 +71,7 @@ def sample_limits(robot: Robot, policy: StreamPolicy) -> SampleLimits:
     )
 
 
-@kernel
+@subkernel
 def _within(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
     for i in range(x.shape[0]):
         if not lo[i] <= x[i] <= hi[i]:  # NaN fails too
@@ -79,7 +79,7 @@ def _within(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
     return True
 
 
-@kernel
+@subkernel
 def _bounded(x: np.ndarray, bound: np.ndarray) -> bool:
     for i in range(x.shape[0]):
         if not abs(x[i]) <= bound[i]:  # NaN fails too

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..core.errors import ConfigError
 from ..core.frozen import record
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 from ..core.kinds import Dims, Kind, Registry
 
 if TYPE_CHECKING:
@@ -187,7 +187,7 @@ def threshold_value(
     return r / ratio if ratio > 0.0 else norm_bound
 
 
-@kernel
+@subkernel
 def exceeds(r: float, threshold: float) -> bool:
     """The test itself: the residual r is strictly over the threshold."""
     return r > threshold

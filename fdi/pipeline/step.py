@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..control.accommodation import AccommodationParams, accommodate
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 from ..model.rigid_body import RigidBody, RigidBodyWork, Terms, difference, terms
 from ..model.sensor import SensorParams, sensor_wrench
 from ..observers.declarations import (
@@ -79,7 +79,7 @@ class PipelineState(NamedTuple):
     flags: np.ndarray  # (2,) ACCOMMODATED, EXCEEDED
 
 
-@kernel
+@subkernel
 def _finite(x: np.ndarray) -> bool:
     for i in range(x.shape[0]):
         if not abs(x[i]) < np.inf:  # NaN fails too

@@ -18,50 +18,61 @@ from ..world.plant import plant_step
 from .loop import control_step, sample_time
 from .run import NON_FINITE, SINGULAR_MASS, Run
 
-__all__ = ["advance", "sample"]
-
-
-@kernel
-def sample(R: Run, k: int) -> bool:
-    """Sample k of R at the plant's state R.q, R.v: the measured velocity, the model terms
-    at the measured state, and the control step (the torque for the coming period left in
-    R.state.ctrl.tau); False when the mass matrix is singular (nothing else done)."""
-    P = R.params
-    q, v, vm = R.q, R.v, R.v_meas
-    noisy_v = R.velocity_noise.shape[0] > 0
-    for i in range(v.shape[0]):
-        vm[i] = v[i] + (P.velocity_noise_std[i] * R.velocity_noise[k, i] if noisy_v else 0.0)
-    # g and C^T v only for the momentum observer, which reads them
-    if not terms(R.rb, R.work, q, vm, R.terms, P.momentum.enabled):
-        return False
-    if k > 0:
-        difference(R.rb, R.q_prev, q, R.dq)
-    if P.ctrl.redundant:
-        difference(R.rb, q, R.posture, R.dq_posture)
-    control_step(
-        P, R.state, R.terms, k, q, v, vm, R.dq, R.dq_posture, R.force_noise, R.fault_noise, R.rec
-    )
-    return True
+__all__ = ["advance"]
 
 
 @kernel
 def advance(R: Run, k_end: int) -> None:
-    """Run samples status[0] .. k_end - 1 (or until the run fails or ends)."""
+    """Run samples status[0] .. k_end - 1 (or until the run fails or ends).
+
+    Each sample is taken at the plant's state R.q, R.v: the measured velocity, the model
+    terms at the measured state, and the control step (the torque for the coming period
+    left in R.state.ctrl.tau); a singular mass matrix ends the run there. Then the plant
+    moves over the period; but a run whose plant is outside (P.sensed, the MuJoCo engine)
+    stops after one sample, for its caller to step the plant and call again.
+    """
+    # One function, not a loop over a ``sample`` kernel: a kernel's arguments are passed
+    # leaf by leaf, so a call that passes the whole run is as large to compile as the
+    # kernel itself (docs/engine.md, "The first compile")
     P = R.params
     dt, steps = P.dt, P.steps
-    q, v = R.q, R.v
+    q, v, vm = R.q, R.v, R.v_meas
     n = v.shape[0]
+    noisy_v = R.velocity_noise.shape[0] > 0
     k = int(R.status[0])
     while k < k_end and k < steps:
         t = sample_time(P, k)
-        if not sample(R, k):
+        for i in range(n):
+            vm[i] = v[i] + (P.velocity_noise_std[i] * R.velocity_noise[k, i] if noisy_v else 0.0)
+        # g and C^T v only for the momentum observer, which reads them
+        if not terms(R.rb, R.work, q, vm, R.terms, P.momentum.enabled):
             R.status[1], R.status[2] = SINGULAR_MASS, t
             break
+        if k > 0:
+            difference(R.rb, R.q_prev, q, R.dq)
+        if P.ctrl.redundant:
+            difference(R.rb, q, R.posture, R.dq_posture)
+        control_step(
+            P,
+            R.state,
+            R.terms,
+            k,
+            q,
+            v,
+            vm,
+            R.dq,
+            R.dq_posture,
+            R.force_noise,
+            R.fault_noise,
+            R.rec,
+        )
         k += 1
         if k == steps:
             break
         for i in range(q.shape[0]):
             R.q_prev[i] = q[i]
+        if P.sensed:
+            break
         tau = R.state.ctrl.tau
         ok = plant_step(
             R.rb_plant,

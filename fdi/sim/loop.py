@@ -29,7 +29,7 @@ from ..control.controller import SINGULAR, ControllerParams, ControllerState, co
 from ..control.trajectory import reference
 from ..core import series as S_
 from ..core.clock import time_of
-from ..core.jit import kernel
+from ..core.jit import kernel, subkernel
 from ..model.rigid_body import Terms
 from ..observers.discrimination import SENSOR_FAULT
 from ..observers.momentum_kernel import momentum_step
@@ -113,7 +113,7 @@ class LoopState(NamedTuple):
     Rd: np.ndarray  # (3, 3)
 
 
-@kernel
+@subkernel
 def sample_time(P: LoopParams, k: int) -> float:
     """The time of sample k of the run P [s]."""
     return time_of(k, P.dt, P.rate)

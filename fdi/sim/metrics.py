@@ -15,7 +15,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..core.clock import time_of
-from ..core.jit import kernel
+from ..core.jit import subkernel
 from ..observers.momentum_params import MomentumOutcome, paper_outcome
 
 __all__ = ["MetricsParams", "Summary", "metrics_params", "metrics_step", "new_accumulator"]
@@ -76,7 +76,7 @@ def new_accumulator(n: int, m: int) -> np.ndarray:
     return acc
 
 
-@kernel
+@subkernel
 def metrics_step(
     P: MetricsParams,
     acc: np.ndarray,

@@ -1,6 +1,7 @@
-"""The MuJoCo engine: fdi's compiled sample (model terms, observers, controller: the
-compiled engine's, ``fdi.sim.compiled_engine.sample``) in a Python loop against MuJoCo's
-integration of the arm (``fdi.world.mujoco_plant``), which also reads the wrist force.
+"""The MuJoCo engine: fdi's compiled samples (model terms, observers, controller: the
+compiled engine's ``fdi.sim.compiled_engine.advance``, one sample per call) in a Python
+loop against MuJoCo's integration of the arm (``fdi.world.mujoco_plant``), which also
+reads the wrist force.
 
 It is what a user validating a config on a simulator fdi did not write would run: the same
 outputs as the other engines (series, summary, figures), another plant.
@@ -13,12 +14,12 @@ from typing import Any
 
 import numpy as np
 
+from ..core.clock import time_of
 from ..core.jit import entry_point
 from ..world.mujoco_model import model_agreement
 from ..world.mujoco_plant import MujocoPlant
-from .compiled_engine import sample
-from .loop import sample_time
-from .run import NON_FINITE, SINGULAR_MASS, Run, RunSetup
+from .compiled_engine import advance
+from .run import NON_FINITE, OK, Run, RunSetup
 
 __all__ = ["advance_mujoco", "mujoco_plant"]
 
@@ -59,8 +60,9 @@ def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
     plant's state as the run's (R.q, R.v mirror it after every period). MuJoCo's warnings
     go to fdi's log, once each, not to a MUJOCO_LOG.TXT in the working folder."""
     # numba's dispatch types the run's record on every call: more than the step costs
-    run_sample = entry_point(sample, R, 0)
-    time_at = entry_point(sample_time, R.params, 0)
+    # the compiled engine's own loop, which takes one sample of a sensed run per call
+    run_sample = entry_point(advance, R, 0)
+    time_at = entry_point(time_of, 0, R.params.dt, R.params.rate)
     with plant.warnings_kept() as said:
         try:
             _advance(R, k_end, plant, run_sample, time_at)
@@ -72,19 +74,18 @@ def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
 def _advance(R: Run, k_end: int, plant: MujocoPlant, run_sample: Any, time_at: Any) -> None:
     P = R.params
     dt, steps = P.dt, P.steps
-    f_true = R.state.f_true
-    k = int(R.status[0])
+    f_true, status = R.state.f_true, R.status
+    k = int(status[0])
     try:
         while k < k_end and k < steps:
-            t = time_at(P, k)
+            t = time_at(k, P.dt, P.rate)
             plant.sense(t, f_true)
-            if not run_sample(R, k):
-                R.status[1], R.status[2] = SINGULAR_MASS, t
+            run_sample(R, k + 1)  # sample k, and R.q_prev = R.q; sets status[0] = k + 1
+            if status[1] != OK:
                 break
             k += 1
             if k == steps:
                 break
-            R.q_prev[:] = R.q
             tau = R.state.ctrl.tau
             ok = plant.step(t, tau, dt)
             R.q[:], R.v[:] = plant.q, plant.v

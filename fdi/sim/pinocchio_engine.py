@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.clock import time_of
 from ..model.robot import Robot
 from ..world.pinocchio_plant import Plant
-from .loop import control_step, sample_time
+from .loop import control_step
 from .run import NON_FINITE, Run
 
 __all__ = ["advance_reference"]
@@ -31,7 +32,7 @@ def advance_reference(R: Run, k_end: int, robot: Robot, plant: Plant) -> None:
     k = int(R.status[0])
     try:
         while k < k_end and k < steps:
-            t = sample_time(P, k)
+            t = time_of(k, P.dt, P.rate)
             vm = v + P.velocity_noise_std * R.velocity_noise[k] if noisy_v else v.copy()
             R.v_meas[:] = vm
             T = robot.terms(q, vm, joints=R.terms.Jj.shape[0] > 0)

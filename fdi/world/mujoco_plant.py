@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.jit import as_array, entry_point, kernel
+from ..core.jit import as_array, entry_point, kernel, subkernel
 from ..model.robot import Robot
 from ..model.sensor import SensorConfig, sensor_params, sensor_wrench
 from .contact import ContactParams, contact_force
@@ -91,7 +91,7 @@ def contact_wrench(
     _moment(scratch, com, out)
 
 
-@kernel
+@subkernel
 def _moment(at: np.ndarray, com: np.ndarray, out: np.ndarray) -> None:
     """out[3:] += (at - com) x out[:3]: a force at ``at`` as a wrench about com."""
     ax, ay, az = at[0] - com[0], at[1] - com[1], at[2] - com[2]

@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.jit import as_array, kernel
+from ..core.jit import as_array, kernel, subkernel
 from ..model.rigid_body import (
     RigidBody,
     RigidBodyWork,
@@ -159,7 +159,7 @@ def friction_torque(P: PlantParams, v: np.ndarray, out: np.ndarray) -> None:
         out[i] = c + P.damping[i] * v[i]
 
 
-@kernel
+@subkernel
 def _acceleration(
     rb: RigidBody,
     w: RigidBodyWork,
@@ -197,7 +197,7 @@ def _acceleration(
     return forward_dynamics(rb, w, v, W.total, T, out)
 
 
-@kernel
+@subkernel
 def plant_step(
     rb: RigidBody,
     w: RigidBodyWork,
