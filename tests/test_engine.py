@@ -9,6 +9,7 @@ they give identical alarms, detection times and isolation, and series within 1e-
 from __future__ import annotations
 
 import logging
+import os
 
 import numpy as np
 import pytest
@@ -138,3 +139,36 @@ def test_a_run_whose_plant_is_outside_takes_one_sample_per_call():
     assert np.array_equal(R.q, q0) and np.array_equal(R.q_prev, q0)  # the plant not moved
     advance(R, 3)  # the same run, its plant inside: two more samples and periods
     assert R.status[0] == 3 and not np.array_equal(R.q, q0)
+
+
+def test_the_same_sources_elsewhere_load_the_compiled_kernels(tmp_path):
+    # a clone's tests beside an installed wheel: the cache is keyed by content, not path
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    package = Path(fdi.__file__).parent
+    copy = tmp_path / "elsewhere"
+    shutil.copytree(package, copy / "fdi", ignore=shutil.ignore_patterns("__pycache__"))
+    probe = (
+        "import numpy as np, fdi; from fdi.core.linalg import matmul; "
+        "matmul(np.eye(3), np.eye(3), np.zeros((3, 3))); "
+        "print(fdi.__file__, sum(matmul.stats.cache_hits.values()), "
+        "sum(matmul.stats.cache_misses.values()))"
+    )
+    env = {**os.environ, "FDI_CACHE_DIR": str(tmp_path / "cache")}
+    said = []
+    for root in (package.parent, copy):
+        out = subprocess.run(
+            [sys.executable, "-c", probe],
+            env={**env, "PYTHONPATH": str(root)},
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        )
+        said.append(out.stdout.split())
+    assert said[0][0] == str(package / "__init__.py") and said[0][1:] == ["0", "1"]
+    assert said[1][0] == str(copy / "fdi" / "__init__.py") and said[1][1:] == ["1", "0"]

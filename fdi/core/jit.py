@@ -1,13 +1,15 @@
-"""The one decorator of fdi's compiled kernels.
+"""The decorators of fdi's compiled kernels.
 
-``kernel`` compiles with numba, caches the machine code beside the source (so later
-processes load it in about two seconds instead of compiling for a minute), releases the
-GIL, and switches off numba's reference counting. The kernels allocate nothing and write
-into arrays their callers own, so they need no reference counting; with it, every read of
-an array inside a record costs an atomic increment and decrement, which cost more than
-the arithmetic (3.1 against 1.7 us for the paper arm's model terms, measured here).
-Batches run the one compiled loop on Python threads (``fdi.sim.batch``), so there is no
-second, parallel loop to compile.
+``kernel`` compiles with numba, caches the machine code (in CACHE_DIR, keyed by the
+sources' content, so later processes load it in seconds instead of compiling for a
+minute or more, wherever the package sits), releases the GIL, and switches off numba's
+reference counting. The kernels allocate nothing and write into arrays their callers
+own, so they need no reference counting; with it, every read of an array inside a record
+costs an atomic increment and decrement, which cost more than the arithmetic (3.1
+against 1.7 us for the paper arm's model terms, measured here). Batches run the one
+compiled loop on Python threads (``fdi.sim.batch``), so there is no second, parallel
+loop to compile. ``subkernel`` is the same for a kernel only kernels call: it compiles
+without a Python entry (docs/engine.md, "The first compile").
 """
 
 from __future__ import annotations
@@ -33,6 +35,12 @@ from .signals import deferred_signals
 with deferred_signals():
     import numba
     from numba import njit
+    from numba.core.caching import (
+        CompileResultCacheImpl,
+        FunctionCache,
+        _CacheLocator,
+        _SourceFileBackedLocatorMixin,
+    )
     from numba.core.registry import CPUDispatcher
 
 __all__ = [
@@ -81,14 +89,61 @@ def _cache_dir() -> str:
 
 
 CACHE_DIR = _cache_dir()
-# read by numba when each kernel below is decorated, so it must be set before them
-numba.config.CACHE_DIR = CACHE_DIR  # type: ignore[attr-defined]  # set by numba at run time
+
+
+class _PackageLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
+    """Where numba caches a kernel: under CACHE_DIR by its module's folder inside fdi.
+
+    numba's own locator names the folder by a hash of the module's absolute path, so the
+    same sources at another path (a clone's tests beside an installed wheel, a moved
+    virtual environment) compiled everything again. CACHE_DIR is already keyed by the
+    sources' content (``source_digest``), and numba checks each module's content itself.
+    """
+
+    def __init__(self, py_func: Any, py_file: str) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        inside = Path(py_file).resolve().parent.relative_to(PACKAGE)
+        self._cache_path = os.path.join(CACHE_DIR, "kernels", *inside.parts)
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> _PackageLocator | None:
+        if not Path(py_file).resolve().is_relative_to(PACKAGE):
+            return None  # not fdi's: numba's own locators
+        located: _PackageLocator | None = super().from_function(py_func, py_file)
+        return located
+
+
+class _CacheImpl(CompileResultCacheImpl):
+    # numba's own class attribute, overridden: fdi's locator first, then numba's
+    _locator_classes = [_PackageLocator, *CompileResultCacheImpl._locator_classes]  # noqa: RUF012
+
+
+class _Cache(FunctionCache):
+    _impl_class = _CacheImpl
+
 
 # _nrt is numba's private switch of its reference counting (checked on the pinned versions).
 # No C-callback wrapper: nothing takes a kernel's address, and the wrapper of a function
 # of records is as large as the function.
 _OPTIONS: dict[str, Any] = {"nogil": True, "_nrt": False, "no_cfunc_wrapper": True}
-kernel = njit(cache=True, **_OPTIONS)
+
+
+def _cached(dispatcher: Any) -> Any:
+    """``dispatcher`` with its machine code cached by ``_PackageLocator`` (what numba's
+    ``enable_caching`` does, with fdi's locator)."""
+    dispatcher._cache = _Cache(dispatcher.py_func)
+    return dispatcher
+
+
+def kernel(func: Any) -> Any:
+    """Compile ``func`` with numba, cached, without the GIL or reference counting."""
+    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # set by numba at run time
+        return func
+    return _cached(njit(**_OPTIONS)(func))
 
 
 class _KernelOnly(CPUDispatcher):
@@ -113,13 +168,13 @@ def subkernel(func: Any) -> Any:
     for the kernels that only other kernels call."""
     if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # set by numba at run time
         return func
-    dispatcher = _KernelOnly(
-        py_func=func,
-        locals={},
-        targetoptions={"nopython": True, "no_cpython_wrapper": True, **_OPTIONS},
+    return _cached(
+        _KernelOnly(
+            py_func=func,
+            locals={},
+            targetoptions={"nopython": True, "no_cpython_wrapper": True, **_OPTIONS},
+        )
     )
-    dispatcher.enable_caching()
-    return dispatcher
 
 
 def as_array(a: object, dtype: type = float) -> np.ndarray:
