@@ -59,8 +59,9 @@ def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
     """Run samples status[0] .. k_end - 1 of R (or until the run fails or ends) with the
     plant's state as the run's (R.q, R.v mirror it after every period). MuJoCo's warnings
     go to fdi's log, once each, not to a MUJOCO_LOG.TXT in the working folder."""
-    # numba's dispatch types the run's record on every call: more than the step costs
-    # the compiled engine's own loop, which takes one sample of a sensed run per call
+    # the compiled engine's own loop, which takes one sample of a sensed run per call;
+    # through its entry point, as numba's dispatch types the run's record on every call
+    # (more than the step costs)
     run_sample = entry_point(advance, R, 0)
     time_at = entry_point(time_of, 0, R.params.dt, R.params.rate)
     with plant.warnings_kept() as said:
