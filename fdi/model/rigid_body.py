@@ -229,7 +229,7 @@ def world_axis(oR: np.ndarray, axis: np.ndarray, j: int) -> tuple[float, float, 
     )
 
 
-@kernel
+@subkernel
 def frame(rb: RigidBody, w: RigidBodyWork, out: Terms, with_acc: bool) -> None:
     """End-effector placement, task coordinates, world-aligned J and, if with_acc, J-dot v."""
     fj = rb.frame_joint

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.jit import kernel, subkernel
+from ..core.jit import subkernel
 
 __all__ = [
     "PRISMATIC",
@@ -253,7 +253,7 @@ def _dot6(a: np.ndarray, ai: int, b: np.ndarray, bi: int) -> float:
     )
 
 
-@kernel
+@subkernel
 def crba(rb: RigidBody, w: RigidBodyWork, M: np.ndarray) -> None:
     """M (nv, nv) by composite rigid bodies, from the placements in w."""
     parent, idx_v, axis, jtype = rb.parent, rb.idx_v, rb.axis, rb.jtype
@@ -349,7 +349,7 @@ def _add_inertia(
     cm[dst] = m
 
 
-@kernel
+@subkernel
 def rnea(
     rb: RigidBody,
     w: RigidBodyWork,
