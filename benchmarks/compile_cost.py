@@ -36,7 +36,7 @@ CATEGORIES = {
 def _category(record_name: str) -> str:
     if record_name.startswith("Function passes on '_ZN7cpython"):
         return "wrapper"
-    if record_name.startswith("Function passes on '_ZN8cfunc"):
+    if record_name.startswith("Function passes on 'cfunc."):
         return "cfunc"
     if record_name.startswith("Function passes"):
         return "own"
@@ -97,7 +97,7 @@ def main() -> None:
     for k in ("own", "wrapper", "cfunc", "linked", "machine code"):
         print(f"  {k:13s} {totals.get(k, 0.0):7.1f}  {CATEGORIES[k]}")
     print(f"the {args.top} costliest kernels in LLVM [s] (the signature's length in characters):")
-    for total, name, split, siglen in sorted(rows, reverse=True)[: args.top]:
+    for total, name, split, siglen in sorted(rows, key=lambda r: -r[0])[: args.top]:
         parts = ", ".join(f"{k} {v:.1f}" for k, v in split.items() if v >= 0.05)
         print(f"  {total:6.1f}  {name} [{siglen}]: {parts}")
     sys.stdout.flush()
