@@ -74,12 +74,12 @@ def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
 
 def _advance(R: Run, k_end: int, plant: MujocoPlant, run_sample: Any, time_at: Any) -> None:
     P = R.params
-    dt, steps = P.dt, P.steps
-    f_true, status = R.state.f_true, R.status
+    dt, rate, steps = P.dt, P.rate, P.steps
+    f_true, tau, status = R.state.f_true, R.state.ctrl.tau, R.status  # written in place
     k = int(status[0])
     try:
         while k < k_end and k < steps:
-            t = time_at(k, P.dt, P.rate)
+            t = time_at(k, dt, rate)
             plant.sense(t, f_true)
             run_sample(R, k + 1)  # sample k, and R.q_prev = R.q; sets status[0] = k + 1
             if status[1] != OK:
@@ -87,12 +87,10 @@ def _advance(R: Run, k_end: int, plant: MujocoPlant, run_sample: Any, time_at: A
             k += 1
             if k == steps:
                 break
-            tau = R.state.ctrl.tau
             ok = plant.step(t, tau, dt)
             R.q[:], R.v[:] = plant.q, plant.v
             if not ok:
-                R.status[1], R.status[2] = NON_FINITE, t + dt
-                R.status[3] = float(np.abs(tau).max())
+                status[1], status[2], status[3] = NON_FINITE, t + dt, float(np.abs(tau).max())
                 break
     finally:  # a Ctrl-C keeps the samples done
-        R.status[0] = k
+        status[0] = k
