@@ -172,3 +172,60 @@ def test_the_same_sources_elsewhere_load_the_compiled_kernels(tmp_path):
         said.append(out.stdout.split())
     assert said[0][0] == str(package / "__init__.py") and said[0][1:] == ["0", "1"]
     assert said[1][0] == str(copy / "fdi" / "__init__.py") and said[1][1:] == ["1", "0"]
+
+
+_LINKED = """
+import numba
+from fdi.core.jit import kernel, subkernel
+
+
+@subkernel
+def inner(a, i):
+    return a[i] * 2.0
+
+
+@kernel
+def outer(a):
+    return inner(a, 0) + inner(a, 1)
+
+
+@numba.njit
+def inner_numba(a, i):
+    return a[i] * 2.0
+
+
+@numba.njit
+def outer_numba(a):
+    return inner_numba(a, 0) + inner_numba(a, 1)
+"""
+
+
+def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch):
+    # internal, LLVM may drop the record leaves a callee does not read and inline it;
+    # numba's own compiles elsewhere in the process keep numba's linkonce_odr
+    import importlib.util
+
+    from numba.core.codegen import CPUCodeLibrary
+
+    import fdi.core.jit as jit
+
+    assert CPUCodeLibrary._optimize_final_module.__wrapped__ is jit._optimize
+    seen: dict[str, dict[str, str]] = {}
+
+    def spy(library):
+        seen[library.name] = {
+            fn.name: fn.linkage.name
+            for fn in library._final_module.functions
+            if not fn.is_declaration and "inner" in fn.name
+        }
+        jit._optimize(library)
+
+    monkeypatch.setattr(CPUCodeLibrary, "_optimize_final_module", jit._internal_callees(spy))
+    (tmp_path / "linked.py").write_text(_LINKED)
+    spec = importlib.util.spec_from_file_location("linked", tmp_path / "linked.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    a = np.array([1.5, -0.25])
+    assert mod.outer(a) == mod.outer_numba(a) == 2.5
+    assert set(seen["outer"].values()) == {"internal"}, seen
+    assert set(seen["outer_numba"].values()) == {"linkonce_odr"}, seen

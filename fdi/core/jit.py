@@ -34,13 +34,13 @@ from .signals import deferred_signals
 # (PyErr_Print), before fdi's handler can make it one line: a signal waits for the import
 with deferred_signals():
     import numba
-    from numba import njit
     from numba.core.caching import (
         CompileResultCacheImpl,
         FunctionCache,
         _CacheLocator,
         _SourceFileBackedLocatorMixin,
     )
+    from numba.core.codegen import CPUCodeLibrary
     from numba.core.registry import CPUDispatcher
 
 __all__ = [
@@ -139,14 +139,62 @@ def _cached(dispatcher: Any) -> Any:
     return dispatcher
 
 
+_compiling = threading.local()  # .depth: fdi kernels being compiled on this thread
+
+
+class _Kernel(CPUDispatcher):
+    """A kernel's dispatcher: its compiles (and those of what it calls) are fdi's, which
+    ``_internal_callees`` recognises."""
+
+    def compile(self, sig: Any) -> Any:
+        depth = getattr(_compiling, "depth", 0)
+        _compiling.depth = depth + 1
+        try:
+            return super().compile(sig)
+        finally:
+            _compiling.depth = depth
+
+
+def _internal_callees(optimize: Any) -> Any:
+    """numba's optimisation of a library's final module, which, for fdi's kernels, first
+    gives the kernels it linked in internal linkage.
+
+    numba links each callee in as ``linkonce_odr``, a definition that another module may
+    replace, so LLVM must keep its signature whole: every call passes every leaf of every
+    record (meminfo, parent, size, data, shape and strides of each array; some 1,500
+    words for the control step), and a callee with one caller is inlined only when small.
+    Internal, LLVM drops the arguments a callee does not read and inlines the kernels
+    called once: the paper arm's step went from 11.7 to 7.1 us, the compile unchanged
+    (docs/engine.md, "Why the kernels look the way they do"). The kernels' own functions
+    stay external, for numba to call and to link elsewhere.
+    """
+
+    def optimize_final_module(self: Any) -> None:
+        if getattr(_compiling, "depth", 0):
+            for fn in self._final_module.functions:
+                if not fn.is_declaration and fn.linkage.name == "linkonce_odr":
+                    fn.linkage = "internal"
+        optimize(self)
+
+    optimize_final_module.__wrapped__ = optimize  # type: ignore[attr-defined]
+    return optimize_final_module
+
+
+# numba's private method (checked on the pinned versions); patched once a process, and
+# acting only inside fdi's compiles, so other numba code in the process is left alone
+_optimize = getattr(CPUCodeLibrary, "_optimize_final_module", None)
+if _optimize is not None and not hasattr(_optimize, "__wrapped__"):
+    setattr(CPUCodeLibrary, "_optimize_final_module", _internal_callees(_optimize))  # noqa: B010
+
+
 def kernel(func: Any) -> Any:
     """Compile ``func`` with numba, cached, without the GIL or reference counting."""
     if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # set by numba at run time
         return func
-    return _cached(njit(**_OPTIONS)(func))
+    return _cached(_Kernel(py_func=func, locals={}, targetoptions={"nopython": True, **_OPTIONS}))
 
 
-class _KernelOnly(CPUDispatcher):
+class _KernelOnly(_Kernel):
     """A kernel without a Python entry: numba calls it from other kernels only.
 
     Its CPython wrapper would unbox every array of its record arguments, and compiling

@@ -1,0 +1,87 @@
+"""What the internal linkage of linked kernels buys (docs/engine.md, "Why the kernels look
+the way they do"): the first compile and the step of each arm's fault run, compiled with
+numba's own linkage (every linked kernel ``linkonce_odr``) and with fdi's (internal), each
+in a fresh cache folder and a process of its own, one after the other on this machine.
+
+    python benchmarks/linkage.py [--arms reyes_kelly panda] [--repeat 6]
+
+The step is the best of --repeat ten-second runs (recording included), over its samples.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def measure(linkage: str, arms: list[str], repeat: int) -> dict[str, dict[str, object]]:
+    """In this process: compile each arm's fault run, then time it."""
+    os.environ["FDI_CACHE_DIR"] = tempfile.mkdtemp(prefix=f"fdi-linkage-{linkage}-")
+    from numba.core.codegen import CPUCodeLibrary
+
+    import fdi.core.jit as jit
+
+    if linkage == "numba":  # numba's own optimisation, without fdi's internalising
+        setattr(CPUCodeLibrary, "_optimize_final_module", jit._optimize)  # noqa: B010
+    import fdi
+    from fdi.sim.scenarios import execute
+    from fdi.sim.setup import build_run
+
+    out: dict[str, dict[str, object]] = {}
+    for arm in arms:
+        cfg = fdi.load_config(CONFIGS / f"{arm}.yaml")
+        start = time.process_time()
+        execute(build_run(cfg, "fault", record=True))
+        compile_cpu = time.process_time() - start
+        best = float("inf")
+        for _ in range(repeat):
+            s = build_run(cfg, "fault", record=True)
+            execute(s)
+            best = min(best, s.wall)
+        r = fdi.simulate(cfg, "fault")
+        out[arm] = {
+            "compile_cpu": compile_cpu,
+            "step_us": best / cfg.simulation.steps * 1e6,
+            "w_final": [float(x) for x in r.series["w"][-1]],
+            "detection": r.summary.detection_time,
+        }
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--arms", nargs="+", default=["reyes_kelly", "panda"])
+    ap.add_argument("--repeat", type=int, default=6)
+    ap.add_argument("--linkage", choices=["numba", "fdi"], help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.linkage:  # the child process
+        print(json.dumps(measure(args.linkage, args.arms, args.repeat)))
+        return
+    results = {}
+    for linkage in ("numba", "fdi"):
+        cmd = [sys.executable, __file__, "--linkage", linkage, "--repeat", str(args.repeat)]
+        done = subprocess.run([*cmd, "--arms", *args.arms], capture_output=True, text=True)
+        if done.returncode != 0:
+            sys.exit(done.stderr)
+        results[linkage] = json.loads(done.stdout.strip().splitlines()[-1])
+    print("| arm | first compile, CPU [s] numba / fdi | step [us] numba / fdi | same result |")
+    print("|---|---|---|---|")
+    for arm in args.arms:
+        a, b = results["numba"][arm], results["fdi"][arm]
+        same = a["w_final"] == b["w_final"] and a["detection"] == b["detection"]
+        print(
+            f"| {arm} | {a['compile_cpu']:.1f} / {b['compile_cpu']:.1f} "
+            f"| {a['step_us']:.2f} / {b['step_us']:.2f} | {'yes' if same else 'no'} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
