@@ -87,6 +87,32 @@ def test_the_persons_and_a_contacts_forces_act_as_their_jacobians_say():
     assert_close(d.qacc, robot.forward_dynamics(q, v, total), rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize(
+    ("path", "integrator"),
+    [(PANDA, "rk4"), (PANDA, "semi_implicit"), (REAL, "rk4")],
+    ids=["panda-rk4", "panda-euler", "reyes_kelly-rk4"],
+)
+def test_a_period_after_the_sensors_read_is_mujocos_own_step_bit_for_bit(path, integrator):
+    # the period after sense() runs only MuJoCo's acceleration stage again: the same
+    # states as mj_step from scratch, on two plants fed the same torques, with the
+    # friction loss and the person's force acting (constraints and xfrc_applied)
+    over = [f"plant.integrator={integrator}", "plant.substeps=1"]
+    (_, a), (setup, b) = _setup(path, over, "fault"), _setup(path, over, "fault")
+    mj = import_mujoco()
+    rng = np.random.default_rng(11)
+    f, dt = np.zeros(setup.robot.m), setup.cfg.simulation.dt
+    for k in range(200):
+        t, tau = k * dt, 5.0 * rng.standard_normal(setup.robot.nv)
+        a.sense(t, f)
+        b.sense(t, f)
+        assert a.step(t, tau, dt)
+        b.data.qfrc_applied[:] = tau  # what step() sets, then MuJoCo's whole step
+        mj.mj_step(b.model, b.data)
+        assert np.array_equal(a.data.qpos, b.data.qpos), k
+        assert np.array_equal(a.data.qvel, b.data.qvel), k
+    assert a.data.nefc > 0  # the friction loss was a constraint throughout
+
+
 def test_a_run_on_mujoco_diagnoses_as_one_on_fdis_plant():
     # without the friction the two plants model differently, the runs differ only by
     # the integrators (RK4 both) and MuJoCo's sensor: the same detection, the same estimate

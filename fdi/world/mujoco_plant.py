@@ -142,6 +142,15 @@ class MujocoPlant:
             )
         self.arm: MujocoArm = arm
         self.model: Any = arm.model
+        self._rk4 = integrator == "RK4"  # both kinds of arm are given fdi's integrator
+        if int(self.model.opt.integrator) != int(
+            mj.mjtIntegrator.mjINT_RK4 if self._rk4 else mj.mjtIntegrator.mjINT_EULER
+        ):
+            raise AssertionError("mujoco_plant: the model's integrator is not the plant's")
+        self._pos_stage, self._vel_stage = (
+            int(mj.mjtStage.mjSTAGE_POS),
+            int(mj.mjtStage.mjSTAGE_VEL),
+        )
         d = self.data = mj.MjData(self.model)
         # MjData's attributes make a new view at each access: a period takes them once here
         self._qpos, self._qvel, self._qfrc = d.qpos, d.qvel, d.qfrc_applied
@@ -242,12 +251,31 @@ class MujocoPlant:
         """The wrist sensor at t, converted to the task force out (m,) [N, N m] in fdi's
         sign: the state as it is, the forces applied at t."""
         mj, d = self._mj, self.data
-        mj.mj_kinematics(self.model, d)  # the points the forces are applied at
+        # mj_forward in two parts: the forces are applied at the points the position
+        # stage places (xfrc_applied enters only the acceleration stage and its sensors);
+        # a user's MJCF's position sensors, which fdi does not read, are left unevaluated
+        mj.mj_fwdPosition(self.model, d)
         self._apply(t)
         self._sensed = t
-        mj.mj_forward(self.model, d)
+        mj.mj_forwardSkip(self.model, d, self._pos_stage, 0)
         oR, op = self._link
         self._convert(self._sensor, oR, op, self._tool[1], self._reading, out)
+
+    def _step_after_sense(self) -> None:
+        """``mj_step`` at the state sense() left, bit for bit: its forward pass runs only the
+        acceleration stage, as the position and velocity stages (kinematics, mass matrix,
+        constraints, bias forces) are those sense() computed for this very state and forces;
+        only qfrc_applied changed since. The sensors are not evaluated again (sense() read
+        them). docs/model.md, "One forward pass a sample, not two"."""
+        mj, model, d = self._mj, self.model, self.data
+        mj.mj_checkPos(model, d)
+        mj.mj_checkVel(model, d)
+        mj.mj_forwardSkip(model, d, self._vel_stage, 1)
+        mj.mj_checkAcc(model, d)
+        if self._rk4:
+            mj.mj_RungeKutta(model, d, 4)
+        else:
+            mj.mj_Euler(model, d)
 
     def step(self, t: float, tau: np.ndarray, dt: float) -> bool:
         """One control period from t with tau (n,) [N m] held; False when the state blew
@@ -262,11 +290,12 @@ class MujocoPlant:
             self._qfrc[J.dof] = tau
         h = dt / self.substeps
         for i in range(self.substeps):
-            # at t, sense() has applied the forces for this state, on its kinematics
-            if i > 0 or self._sensed != t:
+            if i == 0 and self._sensed == t:
+                self._step_after_sense()
+            else:
                 mj.mj_kinematics(model, d)
                 self._apply(t + i * h)
-            mj.mj_step(model, d)
+                mj.mj_step(model, d)
             to_pinocchio(J, self._qpos, self.q)
         self._sensed = math.nan
         # MuJoCo checks the state and the acceleration in each step (and resets on a bad
