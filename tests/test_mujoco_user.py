@@ -70,6 +70,41 @@ def test_mujocos_import_of_the_urdf_runs_as_fdis_own_mjcf(imported):
         np.testing.assert_allclose(x.series["w"][-1], y.series["w"][-1], rtol=0, atol=1e-6)
 
 
+def _mounted(imported, tmp_path, where):
+    """MuJoCo's import with the arm hung from a body placed in the world as ``where`` says
+    (a scene's table)."""
+    xml = imported.read_text()
+    start, end = xml.index("<worldbody>") + len("<worldbody>"), xml.index("</worldbody>")
+    xml = f'{xml[:start]}<body name="mount" {where}>{xml[start:end]}</body>{xml[end:]}'
+    path = tmp_path / "mounted.xml"
+    path.write_text(xml)
+    return path
+
+
+def test_an_arm_mounted_elsewhere_in_mujocos_world_runs_as_at_the_origin(imported, tmp_path):
+    # only relative positions enter the forces and the sensor's conversion: the same run
+    mounted = _mounted(imported, tmp_path, 'pos="0.4 -0.25 0.7"')
+    x = fdi.simulate(_cfg([*FRICTIONLESS, f"plant.mjcf={mounted}"]), "fault")
+    y = fdi.simulate(_cfg([*FRICTIONLESS, f"plant.mjcf={imported}"]), "fault")
+    assert x.summary.detected and x.summary.detection_time == y.summary.detection_time
+    assert x.summary.diagnosis == y.summary.diagnosis
+    np.testing.assert_allclose(x.series["q"], y.series["q"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(x.series["f_true"], y.series["f_true"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(x.series["w"][-1], y.series["w"][-1], rtol=0, atol=1e-9)
+
+
+def test_an_arm_whose_base_mujoco_turns_is_refused(imported, tmp_path):
+    turned = _mounted(imported, tmp_path, 'pos="0.4 0 0" euler="0 0 0.3"')
+    cfg = _cfg([*FRICTIONLESS, f"plant.mjcf={turned}"])
+    with pytest.raises(ConfigError) as e:
+        mujoco_plant(build_run(cfg, "fault"))
+    assert str(e.value) == (
+        "plant.mjcf: mounted.xml turns the arm's base (body 'mount') by 0.3 rad in MuJoCo's "
+        "world, expected within 0.0001: the person's force, the contact and the sensor are "
+        "in the world's axes, which must be the URDF's; place the base unturned (anywhere)"
+    )
+
+
 def _renamed(imported, tmp_path):
     """MuJoCo's import with its joints renamed, a slide 'finger' with its actuator on the
     last link, and a sensor of its own before fdi's."""
@@ -167,8 +202,8 @@ def test_an_mjcf_that_does_not_move_as_the_urdf_is_refused(imported, tmp_path):
     assert re.fullmatch(
         r"plant\.mjcf: renamed\.xml does not move as reyes_kelly's URDF: joint 'joint1''s "
         r"frame is [0-9.]+ mm and [0-9.e-]+ rad from the URDF's at a test posture, expected "
-        r"within 0\.0001; check plant\.joint_map, and that both place the arm's base at the "
-        r"world's origin",
+        r"within 0\.0001; check plant\.joint_map, and that the body the first joint hangs "
+        r"from is the URDF's root link",
         str(e.value),
     ), str(e.value)
 

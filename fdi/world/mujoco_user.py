@@ -17,7 +17,8 @@ It is read with MuJoCo's ``MjSpec`` and changed only where fdi's run needs it
   wrist's one the massless sensor body with its F/T site, as in fdi's own MJCF.
 
 The MJCF must move as the URDF does: the frames are matched at one random posture and
-checked at two more, to 0.1 mm and 1e-4 rad.
+checked at two more, to 0.1 mm and 1e-4 rad, relative to the arm's base, which may sit
+anywhere in MuJoCo's world, unturned.
 """
 
 from __future__ import annotations
@@ -153,23 +154,44 @@ def _compile(spec: Any, name: str) -> Any:
         raise ConfigError(f"plant.mjcf: MuJoCo could not compile {name}: {exc}") from exc
 
 
+def _pose(md: Any, body: int) -> pin.SE3:
+    return pin.SE3(md.xmat[body].reshape(3, 3).copy(), md.xpos[body].copy())
+
+
 def _frames(robot: Robot, mm: Any, J: JointMap, bodies: list[int], name: str) -> list[pin.SE3]:
     """Each Pinocchio joint's frame in its MuJoCo body, matched at one random posture and
-    checked at two more; a ConfigError where the MJCF does not move as the URDF."""
+    checked at two more; a ConfigError where the MJCF does not move as the URDF.
+
+    The poses are compared in the frame of the body the first joint hangs from, the arm's
+    base, which may sit anywhere in MuJoCo's world (a scene's table) but not turned: the
+    person's force, the contact and the sensor's reading are in the world's axes, which
+    must be the URDF's."""
     mj = import_mujoco()
     md = mj.MjData(mm)
     data = pin.Data(robot.model)
     rng = np.random.default_rng(0)
     lo, hi = angle_box(robot, J)
     q = np.zeros(robot.nq)
+    base = int(mm.body_parentid[bodies[0]])
+    if int(mm.body_weldid[base]) != 0:  # it moves: a wrong map, which the check below says
+        base = 0
     rel: list[pin.SE3] = []
     for trial in range(3):
         md.qpos[J.iv] = rng.uniform(lo, hi)
         to_pinocchio(J, md.qpos, q)
         mj.mj_kinematics(mm, md)
         pin.forwardKinematics(robot.model, data, q)
+        oMb = _pose(md, base)
+        turned = float(np.linalg.norm(pin.log3(oMb.rotation)))
+        if turned > FRAME_TOLERANCE:
+            raise ConfigError(
+                f"plant.mjcf: {name} turns the arm's base (body {mm.body(base).name!r}) by "
+                f"{turned:.3g} rad in MuJoCo's world, expected within {FRAME_TOLERANCE:g}: "
+                "the person's force, the contact and the sensor are in the world's axes, "
+                "which must be the URDF's; place the base unturned (anywhere)"
+            )
         for k, b in enumerate(bodies):
-            X = pin.SE3(md.xmat[b].reshape(3, 3).copy(), md.xpos[b].copy())
+            X = oMb.inverse() * _pose(md, b)
             oMi = data.oMi[k + 1]
             if trial == 0:
                 rel.append(X.inverse() * oMi)
@@ -184,7 +206,7 @@ def _frames(robot: Robot, mm: Any, J: JointMap, bodies: list[int], name: str) ->
                     f"plant.mjcf: {name} does not move as {robot.name}'s URDF: joint "
                     f"{robot.model.names[k + 1]!r}'s frame is {1e3 * dist:.3g} mm and "
                     f"{angle:.3g} rad from the URDF's at a test posture, expected within "
-                    f"{FRAME_TOLERANCE:g}; check plant.joint_map, and that both place the "
-                    "arm's base at the world's origin"
+                    f"{FRAME_TOLERANCE:g}; check plant.joint_map, and that the body the "
+                    "first joint hangs from is the URDF's root link"
                 )
     return rel
