@@ -216,7 +216,7 @@ def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch)
         seen[library.name] = {
             fn.name: fn.linkage.name
             for fn in library._final_module.functions
-            if not fn.is_declaration and "inner" in fn.name
+            if not fn.is_declaration
         }
         jit._optimize(library)
 
@@ -227,5 +227,10 @@ def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch)
     spec.loader.exec_module(mod)
     a = np.array([1.5, -0.25])
     assert mod.outer(a) == mod.outer_numba(a) == 2.5
-    assert set(seen["outer"].values()) == {"internal"}, seen
-    assert set(seen["outer_numba"].values()) == {"linkonce_odr"}, seen
+
+    def linkages(library, name):
+        return {link for fn, link in seen[library].items() if f"{len(name)}{name}B" in fn}
+
+    assert linkages("outer", "inner") == {"internal"}, seen
+    assert linkages("outer", "outer") == {"external"}, seen  # its own, and its wrapper
+    assert linkages("outer_numba", "inner_numba") == {"linkonce_odr"}, seen

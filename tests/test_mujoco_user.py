@@ -42,9 +42,7 @@ def test_an_mjcf_of_another_gravity_is_refused(tmp_path):
     path = tmp_path / "z_up.xml"
     mujoco.mj_saveLastXML(str(path), mujoco.MjModel.from_xml_path(str(ROBOTS / "reyes_kelly.urdf")))
     cfg = _cfg([*FRICTIONLESS, f"plant.mjcf={path}"])
-    with pytest.raises(ConfigError) as e:
-        mujoco_plant(build_run(cfg, "fault"))
-    assert str(e.value) == (
+    assert _refusal(cfg) == (
         "plant.mjcf: z_up.xml's gravity is [0.0, 0.0, -9.81] m/s^2, robot.gravity [0.0, "
         "-9.81, 0.0]: the world the observer models must be the plant's; set one to the other"
     )
@@ -52,6 +50,13 @@ def test_an_mjcf_of_another_gravity_is_refused(tmp_path):
 
 def _cfg(extra):
     return load_config(REAL, [*SHORT, *extra])
+
+
+def _refusal(cfg):
+    """The one line with which the MuJoCo plant of cfg's fault run is refused."""
+    with pytest.raises(ConfigError) as e:
+        mujoco_plant(build_run(cfg, "fault"))
+    return str(e.value)
 
 
 def test_mujocos_import_of_the_urdf_runs_as_fdis_own_mjcf(imported):
@@ -96,9 +101,7 @@ def test_an_arm_mounted_elsewhere_in_mujocos_world_runs_as_at_the_origin(importe
 def test_an_arm_whose_base_mujoco_turns_is_refused(imported, tmp_path):
     turned = _mounted(imported, tmp_path, 'pos="0.4 0 0" euler="0 0 0.3"')
     cfg = _cfg([*FRICTIONLESS, f"plant.mjcf={turned}"])
-    with pytest.raises(ConfigError) as e:
-        mujoco_plant(build_run(cfg, "fault"))
-    assert str(e.value) == (
+    assert _refusal(cfg) == (
         "plant.mjcf: mounted.xml turns the arm's base (body 'mount') by 0.3 rad in MuJoCo's "
         "world, expected within 0.0001: the person's force, the contact and the sensor are "
         "in the world's axes, which must be the URDF's; place the base unturned (anywhere)"
@@ -183,9 +186,7 @@ def test_a_renamed_mjcf_runs_through_the_joint_map_with_its_finger_welded(
 )
 def test_a_wrong_joint_map_is_one_clear_line(imported, tmp_path, extra, message):
     cfg = _cfg([*FRICTIONLESS, f"plant.mjcf={_renamed(imported, tmp_path)}", *extra])
-    with pytest.raises(ConfigError) as e:
-        mujoco_plant(build_run(cfg, "fault"))
-    assert str(e.value) == message
+    assert _refusal(cfg) == message
 
 
 def test_an_mjcf_that_does_not_move_as_the_urdf_is_refused(imported, tmp_path):
@@ -197,15 +198,14 @@ def test_an_mjcf_that_does_not_move_as_the_urdf_is_refused(imported, tmp_path):
             "plant.joint_map={shoulder: joint2, elbow: joint1}",
         ]
     )
-    with pytest.raises(ConfigError) as e:
-        mujoco_plant(build_run(cfg, "fault"))
+    said = _refusal(cfg)
     assert re.fullmatch(
         r"plant\.mjcf: renamed\.xml does not move as reyes_kelly's URDF: joint 'joint1''s "
         r"frame is [0-9.]+ mm and [0-9.e-]+ rad from the URDF's at a test posture, expected "
         r"within 0\.0001; check plant\.joint_map, and that the body the first joint hangs "
         r"from is the URDF's root link",
-        str(e.value),
-    ), str(e.value)
+        said,
+    ), said
 
 
 @pytest.mark.parametrize(
