@@ -202,7 +202,8 @@ def outer_numba(a):
 
 def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch):
     # internal, LLVM may drop the record leaves a callee does not read and inline it;
-    # numba's own compiles elsewhere in the process keep numba's linkonce_odr
+    # numba's own compiles elsewhere in the process keep numba's linkonce_odr and their
+    # own optimisation
     import importlib.util
 
     from numba.core.codegen import CPUCodeLibrary
@@ -232,5 +233,7 @@ def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch)
         return {link for fn, link in seen[library].items() if f"{len(name)}{name}B" in fn}
 
     assert linkages("outer", "inner") == {"internal"}, seen
+    # the subkernel's own module is left to its callers to optimise; the kernel's is not
+    assert "inner" not in seen and "inner_numba" in seen, seen
     assert linkages("outer", "outer") == {"external"}, seen  # its own, and its wrapper
     assert linkages("outer_numba", "inner_numba") == {"linkonce_odr"}, seen

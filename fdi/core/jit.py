@@ -139,7 +139,14 @@ def _cached(dispatcher: Any) -> Any:
     return dispatcher
 
 
-_compiling = threading.local()  # .depth: fdi kernels being compiled on this thread
+_compiling = threading.local()  # .stack: the fdi kernels compiling on this thread, innermost last
+
+
+def _compile_stack() -> list[Any]:
+    stack: list[Any] | None = getattr(_compiling, "stack", None)
+    if stack is None:
+        stack = _compiling.stack = []
+    return stack
 
 
 class _Kernel(CPUDispatcher):
@@ -147,12 +154,12 @@ class _Kernel(CPUDispatcher):
     ``_internal_callees`` recognises."""
 
     def compile(self, sig: Any) -> Any:
-        depth = getattr(_compiling, "depth", 0)
-        _compiling.depth = depth + 1
+        stack = _compile_stack()
+        stack.append(self)
         try:
             return super().compile(sig)
         finally:
-            _compiling.depth = depth
+            stack.pop()
 
 
 def _internal_callees(optimize: Any) -> Any:
@@ -164,16 +171,24 @@ def _internal_callees(optimize: Any) -> Any:
     record (meminfo, parent, size, data, shape and strides of each array; some 1,500
     words for the control step), and a callee with one caller is inlined only when small.
     Internal, LLVM drops the arguments a callee does not read and inlines the kernels
-    called once: the paper arm's step went from 11.7 to 7.1 us, the compile unchanged
+    called once: the paper arm's step went from 11.3 to 4.7 us, the compile unchanged
     (docs/engine.md, "Why the kernels look the way they do"). The kernels' own functions
     stay external, for numba to call and to link elsewhere.
+
+    A subkernel's own module is not optimised at all: nothing calls its machine code (a
+    call from Python is refused), and every kernel that calls it optimises it again with
+    everything else it links in. That saved a tenth of the first compile, the step
+    unchanged.
     """
 
     def optimize_final_module(self: Any) -> None:
-        if getattr(_compiling, "depth", 0):
+        stack = getattr(_compiling, "stack", None)
+        if stack:
             for fn in self._final_module.functions:
                 if not fn.is_declaration and fn.linkage.name == "linkonce_odr":
                     fn.linkage = "internal"
+            if isinstance(stack[-1], _KernelOnly):
+                return
         optimize(self)
 
     optimize_final_module.__wrapped__ = optimize  # type: ignore[attr-defined]
