@@ -10,6 +10,11 @@ against 1.7 us for the paper arm's model terms, measured here). Batches run the 
 compiled loop on Python threads (``fdi.sim.batch``), so there is no second, parallel
 loop to compile. ``subkernel`` is the same for a kernel only kernels call: it compiles
 without a Python entry (docs/engine.md, "The first compile").
+
+While fdi compiles, it changes one step of numba's code generation
+(``_internal_callees``): the kernels a kernel links in become internal to it, so LLVM may
+drop the arguments they do not read and inline them, and a subkernel's own module is
+left to its callers to optimise (docs/engine.md, "Why the kernels look the way they do").
 """
 
 from __future__ import annotations
