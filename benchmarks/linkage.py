@@ -1,7 +1,8 @@
-"""What the internal linkage of linked kernels buys (docs/engine.md, "Why the kernels look
+"""What fdi's change to numba's code generation buys (docs/engine.md, "Why the kernels look
 the way they do"): the first compile and the step of each arm's fault run, compiled with
-numba's own linkage (every linked kernel ``linkonce_odr``) and with fdi's (internal), each
-in a fresh cache folder and a process of its own, one after the other on this machine.
+numba's own optimisation (every linked kernel ``linkonce_odr``, every module optimised)
+and with fdi's (linked kernels internal, a subkernel's own module left to its callers),
+each in a fresh cache folder and a process of its own, one after the other here.
 
     python benchmarks/linkage.py [--arms reyes_kelly panda] [--repeat 6]
 
@@ -29,7 +30,7 @@ def measure(linkage: str, arms: list[str], repeat: int) -> dict[str, dict[str, o
 
     import fdi.core.jit as jit
 
-    if linkage == "numba":  # numba's own optimisation, without fdi's internalising
+    if linkage == "numba":  # numba's own optimisation, without fdi's change
         setattr(CPUCodeLibrary, "_optimize_final_module", jit._optimize)  # noqa: B010
     import fdi
     from fdi.sim.scenarios import execute

@@ -187,7 +187,7 @@ def _internal_callees(optimize: Any) -> Any:
     """
 
     def optimize_final_module(self: Any) -> None:
-        stack = getattr(_compiling, "stack", None)
+        stack = _compile_stack()
         if stack:
             for fn in self._final_module.functions:
                 if not fn.is_declaration and fn.linkage.name == "linkonce_odr":

@@ -175,23 +175,24 @@ def _frames(robot: Robot, mm: Any, J: JointMap, bodies: list[int], name: str) ->
     base = int(mm.body_parentid[bodies[0]])
     if int(mm.body_weldid[base]) != 0:  # it moves: a wrong map, which the check below says
         base = 0
+    mj.mj_kinematics(mm, md)  # the base is welded to the world: one pose for every posture
+    bMo = _pose(md, base).inverse()
+    turned = float(np.linalg.norm(pin.log3(bMo.rotation)))
+    if turned > FRAME_TOLERANCE:
+        raise ConfigError(
+            f"plant.mjcf: {name} turns the arm's base (body {mm.body(base).name!r}) by "
+            f"{turned:.3g} rad in MuJoCo's world, expected within {FRAME_TOLERANCE:g}: "
+            "the person's force, the contact and the sensor are in the world's axes, "
+            "which must be the URDF's; place the base unturned (anywhere)"
+        )
     rel: list[pin.SE3] = []
     for trial in range(3):
         md.qpos[J.iv] = rng.uniform(lo, hi)
         to_pinocchio(J, md.qpos, q)
         mj.mj_kinematics(mm, md)
         pin.forwardKinematics(robot.model, data, q)
-        oMb = _pose(md, base)
-        turned = float(np.linalg.norm(pin.log3(oMb.rotation)))
-        if turned > FRAME_TOLERANCE:
-            raise ConfigError(
-                f"plant.mjcf: {name} turns the arm's base (body {mm.body(base).name!r}) by "
-                f"{turned:.3g} rad in MuJoCo's world, expected within {FRAME_TOLERANCE:g}: "
-                "the person's force, the contact and the sensor are in the world's axes, "
-                "which must be the URDF's; place the base unturned (anywhere)"
-            )
         for k, b in enumerate(bodies):
-            X = oMb.inverse() * _pose(md, b)
+            X = bMo * _pose(md, b)
             oMi = data.oMi[k + 1]
             if trial == 0:
                 rel.append(X.inverse() * oMi)
