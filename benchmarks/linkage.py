@@ -1,8 +1,10 @@
-"""What fdi's change to numba's code generation buys (docs/engine.md, "Why the kernels look
+"""What fdi's changes to numba's code generation buy (docs/engine.md, "Why the kernels look
 the way they do"): the first compile and the step of each arm's fault run, compiled with
-numba's own optimisation (every linked kernel ``linkonce_odr``, every module optimised)
-and with fdi's (linked kernels internal, a subkernel's own module left to its callers),
-each in a fresh cache folder and a process of its own, one after the other here.
+numba's own (every linked kernel ``linkonce_odr``, every kernel called from kernels with
+a Python entry, its module optimised and made into machine code on its own) and with
+fdi's (``fdi.core.codegen``: linked kernels internal, and the inner twins of kernels
+called from kernels left to their callers), each in a fresh cache folder and a process
+of its own, one after the other here.
 
     python benchmarks/linkage.py [--arms reyes_kelly panda] [--repeat 6]
 
@@ -26,12 +28,14 @@ CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 def measure(linkage: str, arms: list[str], repeat: int) -> dict[str, dict[str, object]]:
     """In this process: compile each arm's fault run, then time it."""
     os.environ["FDI_CACHE_DIR"] = tempfile.mkdtemp(prefix=f"fdi-linkage-{linkage}-")
-    from numba.core.codegen import CPUCodeLibrary
+    from numba.core.registry import CPUDispatcher
 
+    import fdi.core.codegen as codegen
     import fdi.core.jit as jit
 
-    if linkage == "numba":  # numba's own optimisation, without fdi's change
-        setattr(CPUCodeLibrary, "_optimize_final_module", jit._optimize)  # noqa: B010
+    if linkage == "numba":  # numba's own code generation, without fdi's changes
+        codegen.uninstall()
+        jit._Kernel._numba_type_ = CPUDispatcher._numba_type_  # no inner twins
     import fdi
     from fdi.sim.scenarios import execute
     from fdi.sim.setup import build_run

@@ -208,9 +208,10 @@ def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch)
 
     from numba.core.codegen import CPUCodeLibrary
 
-    import fdi.core.jit as jit
+    import fdi.core.codegen as codegen
 
-    assert CPUCodeLibrary._optimize_final_module.__wrapped__ is jit._optimize
+    optimize = codegen.NUMBAS["_optimize_final_module"]
+    assert CPUCodeLibrary._optimize_final_module.__wrapped__ is optimize
     seen: dict[str, dict[str, str]] = {}
 
     def spy(library):
@@ -219,9 +220,9 @@ def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch)
             for fn in library._final_module.functions
             if not fn.is_declaration
         }
-        jit._optimize(library)
+        optimize(library)
 
-    monkeypatch.setattr(CPUCodeLibrary, "_optimize_final_module", jit._internal_callees(spy))
+    monkeypatch.setattr(CPUCodeLibrary, "_optimize_final_module", codegen._internal_callees(spy))
     (tmp_path / "linked.py").write_text(_LINKED)
     spec = importlib.util.spec_from_file_location("linked", tmp_path / "linked.py")
     mod = importlib.util.module_from_spec(spec)
@@ -237,3 +238,60 @@ def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch)
     assert "inner" not in seen and "inner_numba" in seen, seen
     assert linkages("outer", "outer") == {"external"}, seen  # its own, and its wrapper
     assert linkages("outer_numba", "inner_numba") == {"linkonce_odr"}, seen
+
+
+_TWINS = """
+import sys
+import numpy as np
+from fdi.core.jit import kernel
+
+
+@kernel
+def twice(a, i):
+    return a[i] * 2.0
+
+
+@kernel
+def total(a, i):
+    return twice(a, i) + twice(a, i + 1)
+
+
+@kernel
+def spread(a, i):
+    return twice(a, i) - twice(a, i + 1)
+
+
+a = np.array([1.5, -0.25])
+first = sys.argv[1] == "first"
+out = total(a, 0) if first else spread(a, 0)
+inner = twice._inner
+sig = next(iter(inner.overloads))
+pending = getattr(inner.overloads[sig].library, "_fdi_pending", None) is not None
+print(out, len(twice.overloads), len(inner.overloads), pending, twice(a, 1),
+      sum(inner.stats.cache_hits.values()), sum(twice.stats.cache_hits.values()))
+"""
+
+
+def test_a_kernel_called_from_kernels_is_compiled_without_its_python_entry(tmp_path):
+    # its inner twin: no Python entry, no machine code of its own, cached as a module
+    # that a later process's new caller links in; called from Python, the kernel itself
+    import subprocess
+    import sys
+
+    (tmp_path / "twins.py").write_text(_TWINS)
+    said = []
+    for which in ("first", "later"):
+        out = subprocess.run(
+            [sys.executable, str(tmp_path / "twins.py"), which],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        )
+        said.append(out.stdout.split())
+    # total, then: twice compiled only as the twin, its code pending, then from Python
+    assert said[0] == ["2.5", "0", "1", "True", "-0.5", "0", "0"]
+    # spread, in a later process: the twin's module loaded from the cache, and the
+    # kernel's own machine code too
+    assert said[1] == ["3.5", "0", "1", "True", "-0.5", "1", "1"]

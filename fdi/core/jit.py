@@ -8,13 +8,10 @@ own, so they need no reference counting; with it, every read of an array inside 
 costs an atomic increment and decrement, which cost more than the arithmetic (3.1
 against 1.7 us for the paper arm's model terms, measured here). Batches run the one
 compiled loop on Python threads (``fdi.sim.batch``), so there is no second, parallel
-loop to compile. ``subkernel`` is the same for a kernel only kernels call: it compiles
-without a Python entry (docs/engine.md, "The first compile").
-
-While fdi compiles, it changes one step of numba's code generation
-(``_internal_callees``): the kernels a kernel links in become internal to it, so LLVM may
-drop the arguments they do not read and inline them, and a subkernel's own module is
-left to its callers to optimise (docs/engine.md, "Why the kernels look the way they do").
+loop to compile. A kernel called from another kernel is compiled a second time, as its
+inner twin without a Python entry, and ``subkernel`` makes only that twin, for a kernel
+only kernels call (docs/engine.md, "The first compile"). While fdi compiles, numba's code
+generation is changed in two steps (``fdi.core.codegen``).
 """
 
 from __future__ import annotations
@@ -32,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from . import codegen
 from .errors import FdiError
 from .signals import deferred_signals
 
@@ -39,13 +37,13 @@ from .signals import deferred_signals
 # (PyErr_Print), before fdi's handler can make it one line: a signal waits for the import
 with deferred_signals():
     import numba
+    from numba.core import types
     from numba.core.caching import (
         CompileResultCacheImpl,
         FunctionCache,
         _CacheLocator,
         _SourceFileBackedLocatorMixin,
     )
-    from numba.core.codegen import CPUCodeLibrary
     from numba.core.registry import CPUDispatcher
 
 __all__ = [
@@ -131,6 +129,18 @@ class _Cache(FunctionCache):
     _impl_class = _CacheImpl
 
 
+class _InnerCacheImpl(_CacheImpl):
+    def get_filename_base(self, fullname: str, abiflags: str) -> str:
+        # a kernel's inner twin has the same function and signatures as the kernel, but no
+        # Python entry: a file of its own, so that neither loads the other's machine code
+        base: str = super().get_filename_base(fullname, abiflags)
+        return base + "-inner"
+
+
+class _InnerCache(FunctionCache):
+    _impl_class = _InnerCacheImpl
+
+
 # _nrt is numba's private switch of its reference counting (checked on the pinned versions).
 # No C-callback wrapper: nothing takes a kernel's address, and the wrapper of a function
 # of records is as large as the function.
@@ -140,78 +150,42 @@ _OPTIONS: dict[str, Any] = {"nogil": True, "_nrt": False, "no_cfunc_wrapper": Tr
 def _cached(dispatcher: Any) -> Any:
     """``dispatcher`` with its machine code cached by ``_PackageLocator`` (what numba's
     ``enable_caching`` does, with fdi's locator)."""
-    dispatcher._cache = _Cache(dispatcher.py_func)
+    cache = _InnerCache if isinstance(dispatcher, _KernelOnly) else _Cache
+    dispatcher._cache = cache(dispatcher.py_func)
     return dispatcher
 
 
-_compiling = threading.local()  # .stack: the fdi kernels compiling on this thread, innermost last
-
-
-def _compile_stack() -> list[Any]:
-    stack: list[Any] | None = getattr(_compiling, "stack", None)
-    if stack is None:
-        stack = _compiling.stack = []
-    return stack
-
-
 class _Kernel(CPUDispatcher):
-    """A kernel's dispatcher: its compiles (and those of what it calls) are fdi's, which
-    ``_internal_callees`` recognises."""
+    """A kernel's dispatcher, whose compiles are fdi's (``codegen.compiling``).
 
-    def compile(self, sig: Any) -> Any:
-        stack = _compile_stack()
-        stack.append(self)
-        try:
-            return super().compile(sig)
-        finally:
-            stack.pop()
-
-
-def _internal_callees(optimize: Any) -> Any:
-    """numba's optimisation of a library's final module, which, for fdi's kernels, first
-    gives the kernels it linked in internal linkage.
-
-    numba links each callee in as ``linkonce_odr``, a definition that another module may
-    replace, so LLVM must keep its signature whole: every call passes every leaf of every
-    record (meminfo, parent, size, data, shape and strides of each array; some 1,500
-    words for the control step), and a callee with one caller is inlined only when small.
-    Internal, LLVM drops the arguments a callee does not read and inlines the kernels
-    called once: the paper arm's step went from 11.3 to 4.7 us, the compile unchanged
-    (docs/engine.md, "Why the kernels look the way they do"). The kernels' own functions
-    stay external, for numba to call and to link elsewhere.
-
-    A subkernel's own module is not optimised at all: nothing calls its machine code (a
-    call from Python is refused), and every kernel that calls it optimises it again with
-    everything else it links in. That saved a tenth of the first compile, the step
-    unchanged.
+    Called from Python, it is this dispatcher; called from another kernel, it is its
+    ``_inner`` twin (``_KernelOnly``), which numba finds through the type it gives the
+    kernel. So a kernel that only other kernels call in a run gets no Python entry, no
+    optimisation of its own and no machine code of its own: its callers optimise and
+    compile it with everything else they link in. That cut the paper's first compile
+    from 88 to 66 s of CPU, the step unchanged (docs/engine.md, "The first compile").
     """
 
-    def optimize_final_module(self: Any) -> None:
-        stack = _compile_stack()
-        if stack:
-            for fn in self._final_module.functions:
-                if not fn.is_declaration and fn.linkage.name == "linkonce_odr":
-                    fn.linkage = "internal"
-            if isinstance(stack[-1], _KernelOnly):
-                return
-        optimize(self)
+    _inner: _KernelOnly | None = None
 
-    optimize_final_module.__wrapped__ = optimize  # type: ignore[attr-defined]
-    return optimize_final_module
+    @property
+    def _numba_type_(self) -> Any:
+        return types.Dispatcher(self if self._inner is None else self._inner)
 
-
-# numba's private method (checked on the pinned versions); patched once a process, and
-# acting only inside fdi's compiles, so other numba code in the process is left alone
-_optimize = getattr(CPUCodeLibrary, "_optimize_final_module", None)
-if _optimize is not None and not hasattr(_optimize, "__wrapped__"):
-    setattr(CPUCodeLibrary, "_optimize_final_module", _internal_callees(_optimize))  # noqa: B010
+    def compile(self, sig: Any) -> Any:
+        with codegen.compiling(inner=isinstance(self, _KernelOnly)):
+            return super().compile(sig)
 
 
 def kernel(func: Any) -> Any:
-    """Compile ``func`` with numba, cached, without the GIL or reference counting."""
+    """Compile ``func`` with numba, cached, without the GIL or reference counting: with a
+    Python entry where Python calls it, and without one (``_Kernel._inner``) where other
+    kernels do."""
     if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # set by numba at run time
         return func
-    return _cached(_Kernel(py_func=func, locals={}, targetoptions={"nopython": True, **_OPTIONS}))
+    outer = _cached(_Kernel(py_func=func, locals={}, targetoptions={"nopython": True, **_OPTIONS}))
+    outer._inner = subkernel(func)
+    return outer
 
 
 class _KernelOnly(_Kernel):
@@ -223,12 +197,24 @@ class _KernelOnly(_Kernel):
     that expects unboxed arguments, so that is refused here.
     """
 
+    def get_call_template(self, args: Any, kws: Any) -> Any:
+        # numba types a constant int argument by its value and compiles a copy for each
+        # (motion_inv four times); as an int, one copy serves, and a caller inlining it
+        # folds the constant all the same
+        args = tuple(_unliteral_int(a) for a in args)
+        kws = {k: _unliteral_int(v) for k, v in kws.items()}
+        return super().get_call_template(args, kws)
+
     def __call__(self, *args: object, **kwargs: object) -> Any:
         f = self.py_func
         raise FdiError(
             f"{f.__module__}.{f.__qualname__} is compiled to be called from fdi's kernels "
             "only; call the Python function that wraps it, or its .py_func"
         )
+
+
+def _unliteral_int(t: Any) -> Any:
+    return types.unliteral(t) if isinstance(t, types.IntegerLiteral) else t
 
 
 def subkernel(func: Any) -> Any:

@@ -1,0 +1,181 @@
+"""fdi's changes to numba's code generation, acting only while fdi compiles a kernel.
+
+numba compiles every function into a library of its own: it optimises the library's
+module, makes its machine code, and links the module into each caller, which optimises
+and compiles it again. For fdi's kernels, which pass records of hundreds of arrays, that
+is slow twice over (docs/engine.md, "Why the kernels look the way they do"):
+
+- The kernels a kernel links in are ``linkonce_odr``, definitions another module may
+  replace, so LLVM must keep their signatures whole, every leaf of every record, and
+  inlines a callee called once only when it is small. Here they become internal
+  (``_internal_callees``).
+- An inner kernel, one compiled to be called from other kernels only (``inner=True``
+  in ``compiling``), is neither optimised on its own nor made into machine code: no one
+  runs that code, and its callers optimise and compile its module with theirs
+  (``_machine_code_on_demand`` and what goes with it).
+
+Each is a wrapper of a private method of numba's (checked on the pinned versions),
+installed once a process; where this numba lacks one, nothing is installed and only the
+speed is lost. Other numba code in the process is left alone: the wrappers act only
+inside ``compiling``, which fdi's dispatchers enter (``fdi.core.jit``).
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from .signals import deferred_signals
+
+with deferred_signals():
+    from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
+
+__all__ = ["compiling"]
+
+_state = threading.local()  # .stack: whether each fdi compile on this thread is inner
+
+
+def _stack() -> list[bool]:
+    stack: list[bool] | None = getattr(_state, "stack", None)
+    if stack is None:
+        stack = _state.stack = []
+    return stack
+
+
+@contextmanager
+def compiling(*, inner: bool) -> Iterator[None]:
+    """The block compiles one of fdi's kernels: an inner one (no Python entry) or not."""
+    stack = _stack()
+    stack.append(inner)
+    try:
+        yield
+    finally:
+        stack.pop()
+
+
+def _internal_callees(optimize: Any) -> Any:
+    """numba's optimisation of a library's final module, which, inside fdi's compiles,
+    first gives the kernels it linked in internal linkage, and skips an inner kernel's.
+
+    Internal, LLVM drops the arguments a callee does not read (some 1,500 words a call
+    for the control step) and inlines the kernels called once: the paper arm's step went
+    from 11.3 to 4.7 us, the compile unchanged. The kernels' own functions stay external,
+    for numba to call and to link elsewhere.
+    """
+
+    def optimize_final_module(self: Any) -> None:
+        stack = _stack()
+        if stack:
+            for fn in self._final_module.functions:
+                if not fn.is_declaration and fn.linkage.name == "linkonce_odr":
+                    fn.linkage = "internal"
+            if stack[-1]:
+                return
+        optimize(self)
+
+    optimize_final_module.__wrapped__ = optimize  # type: ignore[attr-defined]
+    return optimize_final_module
+
+
+def _machine_code_on_demand(finalize: Any) -> Any:
+    """numba's finalisation of a library, which makes its machine code at once, except
+    inside an inner kernel's compile: there the machine code waits until a function the
+    library defines is asked for (``_pointer_on_demand``), which for an inner kernel is
+    never (it has no Python entry), while its callers link in its module."""
+
+    def finalize_final_module(self: Any) -> None:
+        stack = _stack()
+        if stack and stack[-1]:
+            # what numba's finalisation checks before it hands the module to LLVM
+            self._finalize_dynamic_globals()
+            self._verify_declare_only_symbols()
+            self._finalized = True
+            self._fdi_pending = finalize
+            return
+        finalize(self)
+
+    finalize_final_module.__wrapped__ = finalize  # type: ignore[attr-defined]
+    return finalize_final_module
+
+
+def _pointer_on_demand(pointer: Any) -> Any:
+    def get_pointer_to_function(self: Any, name: str) -> int:
+        finalize = getattr(self, "_fdi_pending", None)
+        if finalize is not None:
+            functions = self._final_module.functions
+            if not any(f.name == name and not f.is_declaration for f in functions):
+                return 0  # numba's answer for a function the library does not define
+            self._fdi_pending = None
+            finalize(self)
+        address: int = pointer(self, name)
+        return address
+
+    get_pointer_to_function.__wrapped__ = pointer  # type: ignore[attr-defined]
+    return get_pointer_to_function
+
+
+def _bitcode_when_pending(serialize: Any) -> Any:
+    def serialize_using_object_code(self: Any) -> Any:
+        # no machine code to cache: the module, which numba's cache loads as well
+        if getattr(self, "_fdi_pending", None) is not None:
+            return self.serialize_using_bitcode()
+        return serialize(self)
+
+    serialize_using_object_code.__wrapped__ = serialize  # type: ignore[attr-defined]
+    return serialize_using_object_code
+
+
+def _env_when_placed(set_env: Any) -> Any:
+    def set_env_placed(self: Any, env_name: str, env: Any) -> None:
+        # an inner kernel's environment pointer has no address without its machine code
+        # (numba would write through a null pointer); fdi's kernels never read it
+        if self._engine.get_global_value_address(env_name):
+            set_env(self, env_name, env)
+
+    set_env_placed.__wrapped__ = set_env  # type: ignore[attr-defined]
+    return set_env_placed
+
+
+_WRAPPERS = [
+    (CPUCodeLibrary, "_optimize_final_module", _internal_callees),
+    (CPUCodeLibrary, "_finalize_final_module", _machine_code_on_demand),
+    (JITCodeLibrary, "get_pointer_to_function", _pointer_on_demand),
+    (CPUCodeLibrary, "serialize_using_object_code", _bitcode_when_pending),
+    (JITCPUCodegen, "set_env", _env_when_placed),
+]
+# what the wrappers call besides the methods they wrap
+_USED = [
+    (CPUCodeLibrary, "_finalize_dynamic_globals"),
+    (CPUCodeLibrary, "_verify_declare_only_symbols"),
+    (CPUCodeLibrary, "serialize_using_bitcode"),
+]
+
+
+def install() -> dict[str, Any]:
+    """Install the wrappers once a process; numba's methods they wrap, by name."""
+    if not all(hasattr(cls, name) for cls, name, _ in _WRAPPERS) or not all(
+        hasattr(cls, name) for cls, name in _USED
+    ):
+        return {}
+    originals = {}
+    for cls, name, wrap in _WRAPPERS:
+        method = getattr(cls, name)
+        original = getattr(method, "__wrapped__", None)
+        if original is None:
+            original = method
+            setattr(cls, name, wrap(method))
+        originals[name] = original
+    return originals
+
+
+def uninstall() -> None:
+    """numba's own methods back (for benchmarks that compare against them)."""
+    for cls, name, _ in _WRAPPERS:
+        original = getattr(getattr(cls, name), "__wrapped__", None)
+        if original is not None:
+            setattr(cls, name, original)
+
+
+NUMBAS = install()
