@@ -197,24 +197,12 @@ class _KernelOnly(_Kernel):
     that expects unboxed arguments, so that is refused here.
     """
 
-    def get_call_template(self, args: Any, kws: Any) -> Any:
-        # numba types a constant int argument by its value and compiles a copy for each
-        # (motion_inv four times); as an int, one copy serves, and a caller inlining it
-        # folds the constant all the same
-        args = tuple(_unliteral_int(a) for a in args)
-        kws = {k: _unliteral_int(v) for k, v in kws.items()}
-        return super().get_call_template(args, kws)
-
     def __call__(self, *args: object, **kwargs: object) -> Any:
         f = self.py_func
         raise FdiError(
             f"{f.__module__}.{f.__qualname__} is compiled to be called from fdi's kernels "
             "only; call the Python function that wraps it, or its .py_func"
         )
-
-
-def _unliteral_int(t: Any) -> Any:
-    return types.unliteral(t) if isinstance(t, types.IntegerLiteral) else t
 
 
 def subkernel(func: Any) -> Any:
