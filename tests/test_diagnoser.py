@@ -198,3 +198,36 @@ def test_impedance_controller_from_config_gives_the_simulators_torque(panda_run)
     assert str(err.value) == (
         "ImpedanceController.update: f has shape (2,) and dtype float64, expected (3,) real numbers"
     )
+
+
+def test_a_live_loop_compiles_and_loads_nothing_after_construction(monkeypatch):
+    """Every kernel the update of a Diagnoser, an ImpedanceController and the observers
+    alone calls is compiled (or loaded) when they are built, so the first period of a live
+    loop waits for none: valid samples, an invalid one, and a bias the observer detects."""
+    import fdi.core.jit as jit
+
+    config = CONFIGS / "reyes_kelly.yaml"
+    diagnoser = fdi.Diagnoser.from_config(config)
+    controller = fdi.ImpedanceController.from_config(config)
+    alone = fdi.FaultObserver.from_config(config), fdi.ContactObserver.from_config(config)
+    mine = fdi.FaultObserver.from_config(config)
+    robot = diagnoser.robot
+    compiled = []
+    compile_ = jit._Kernel.compile
+
+    def spy(self, sig):
+        compiled.append(self.py_func.__qualname__)
+        return compile_(self, sig)
+
+    monkeypatch.setattr(jit._Kernel, "compile", spy)
+    q = robot.integrate(robot.neutral(), np.array([-0.5, 1.5]))
+    v, tau = np.zeros(robot.nv), None
+    for k in range(40):
+        reading = np.full(robot.m, np.nan) if k == 5 else np.full(robot.m, 30.0 * (k >= 20))
+        d = diagnoser.update(k * 1e-3, q, v, tau, reading)
+        for observer in alone:
+            observer.update(k * 1e-3, q, v, tau, reading)
+        mine.update(k * 1e-3, q, v, tau, reading, terms=diagnoser.terms)  # a caller's terms
+        if d.valid:
+            tau = controller.update(k * 1e-3, q, v, d.corrected, d.corrected_feedforward).copy()
+    assert d.detection_time is not None and compiled == []

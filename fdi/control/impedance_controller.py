@@ -91,7 +91,11 @@ class ImpedanceController:
             np.zeros(m),
         )
         self._dq_post = np.zeros(n)
-        self._ctrl: Any = None  # controller_step's entry point, for the first terms' types
+        r = self._ref  # the trajectory's kernel, compiled here (the first update may be live)
+        self._reference = entry_point(
+            reference, int(self.trajectory.code), np.zeros(1), 0.0, r.p, r.dp, r.ddp, r.R
+        )
+        self._ctrl: Any = None  # controller_step's entry point, for the terms' types
         self._rb = robot.compiled
         if self._rb is not None:
             self._work = rigid_body.new_work(self._rb)
@@ -99,6 +103,9 @@ class ImpedanceController:
             self._kin = entry_point(
                 rigid_body.terms, self._rb, self._work, self._q, self._v, self._terms, False
             )
+            # compiled (or loaded) here, not at the first update, which may be inside a
+            # live loop; a Diagnoser's terms are of the same types
+            self._ctrl = entry_point(controller_step, *self._ctrl_args(self._terms))
 
     @classmethod
     def from_config(
@@ -178,7 +185,9 @@ class ImpedanceController:
             if self.posture is None:
                 self.posture = self._q.copy()
         r = self._ref
-        reference(self.trajectory.code, self._traj_p, float(t) - self._t0, r.p, r.dp, r.ddp, r.R)
+        self._reference(
+            int(self.trajectory.code), self._traj_p, float(t) - self._t0, r.p, r.dp, r.ddp, r.R
+        )
         if self.robot.nv > self.robot.m and self.posture is not None:
             self._dq_post[:] = self.robot.difference(self._q, self.posture)
         if self._ctrl is None:

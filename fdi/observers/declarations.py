@@ -43,6 +43,7 @@ __all__ = [
     "NEAR_REST",
     "DeclarationParams",
     "DeclarationState",
+    "committed_count",
     "count_jump",
     "declaration_params",
     "declaration_report",
@@ -250,12 +251,15 @@ def declare_alone(
     return exceeded_count(S.scal)
 
 
-@kernel
-def exceeded_count(sc: np.ndarray) -> float:
+def committed_count(sc: np.ndarray) -> float:
     """The samples committed against the declarations so far (a jump waiting for its
     verdict not yet), from a ``DeclarationState.scal``: a caller warns (``new_warnings``)
-    only when it changed, not on every sample."""
-    return sc[RATE_N] - sc[PENDING] + sc[NOISE_N] + sc[VEL_N]
+    only when it changed, not on every sample. Python calls this function itself, so a
+    live loop never waits for its compile; kernels call ``exceeded_count``."""
+    return float(sc[RATE_N] - sc[PENDING] + sc[NOISE_N] + sc[VEL_N])
+
+
+exceeded_count = kernel(committed_count)
 
 
 @subkernel

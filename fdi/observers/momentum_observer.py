@@ -25,7 +25,7 @@ from ..core.jit import entry_point
 from ..model import rigid_body
 from ..model.robot import Robot, Terms
 from ..model.spec import load_sections
-from .declarations import declaration_report, exceeded_count, new_warnings
+from .declarations import committed_count, declaration_report, new_warnings
 from .discrimination import SENSOR_FAULT
 from .momentum_kernel import momentum_step
 from .momentum_params import (
@@ -111,6 +111,8 @@ class ContactObserver:
         self.policy = policy if policy is not None else StreamPolicy()
         self._limits = sample_limits(robot, self.policy)
         self._in = SampleIntake(robot.nq, self.n, self.m)
+        i = self._in  # the sample's check, compiled here (the first update may be live)
+        self._plausible = entry_point(plausible, self._limits, i.q, i.v, i.tau, i.f, False)
         self.warn = True  # a broken declaration warns in one line (False: only reported)
         self.reset()
         # the compiled terms and step, bound to this instance's buffers (one per thread)
@@ -193,7 +195,7 @@ class ContactObserver:
         h = 0.0 if self._t is None else t - self._t
         self._gap = self._t is not None and h > self.policy.max_gap
         first = self._t is None or tau is None or self._gap
-        self._valid = plausible(self._limits, q, v, tau_a, f, tau is not None)
+        self._valid = bool(self._plausible(self._limits, q, v, tau_a, f, tau is not None))
         if not self._valid:
             self._gap = False
             self._invalid_run += 1
@@ -217,7 +219,7 @@ class ContactObserver:
     def _warn(self) -> None:
         if not self.warn:
             return
-        exceeded = exceeded_count(self.state.declarations.scal)
+        exceeded = committed_count(self.state.declarations.scal)
         if exceeded != self._exceeded:  # a breach since the last sample: warn once
             self._exceeded = exceeded
             d = self.state.declarations

@@ -159,7 +159,14 @@ class FaultObserver:
             self._work = rigid_body.new_work(self._rb)
             self._terms = rigid_body.new_terms(self.n, self.m)
             self._step = entry_point(stream_step, *self._step_args(0.0, 0.0, False))
+            # the step with a caller's terms (a controller's, of the same types), compiled
+            # here too, not at the first update, which may be inside a live loop
+            entry_point(observer_step, *self._observer_args(self._terms, 0.0, 0.0, False, False))
+            entry_point(resync_observer_state, self.state)
         self._declare = entry_point(declare_alone, *self._declare_args(0.0, 0.0, False))
+        self._plausible = entry_point(
+            plausible, self._limits, self._q, self._v, self._tau, self._f, False
+        )
 
     def _declare_args(self, t: float, dt: float, first: bool) -> tuple[object, ...]:
         s = self.state
@@ -383,7 +390,7 @@ class FaultObserver:
     ) -> int:
         """``stream_step`` for an arm the compiled kernels do not support, or when the
         caller brings the model terms."""
-        if not plausible(self._limits, self._q, self._v, self._tau, self._f, have_input):
+        if not self._plausible(self._limits, self._q, self._v, self._tau, self._f, have_input):
             return NOT_FINITE
         if resync:
             resync_observer_state(self.state)
@@ -391,22 +398,17 @@ class FaultObserver:
             terms = self.robot.terms(self._q, self._v)
         if have_input:
             self._dq[:] = self.robot.difference(self._q_prev, self._q)
-        observer_step(
-            self.params,
-            self.state,
-            terms,
-            t,
-            dt,
-            self._q,
-            self._dq,
-            self._v,
-            self._tau,
-            self._f,
-            have_input,
-            may_adapt,
-        )
+        observer_step(*self._observer_args(terms, t, dt, have_input, may_adapt))
         self._q_prev[:] = self._q
         return 0
+
+    def _observer_args(
+        self, terms: Terms, t: float, dt: float, have_input: bool, may_adapt: bool
+    ) -> tuple[object, ...]:
+        return (
+            self.params, self.state, terms, t, dt, self._q, self._dq, self._v, self._tau,
+            self._f, have_input, may_adapt,
+        )  # fmt: skip
 
     def update(
         self,

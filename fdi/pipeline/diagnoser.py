@@ -36,7 +36,7 @@ from ..model.spec import load_sections
 from ..observers.declarations import (
     DeclarationParams,
     DeclarationState,
-    exceeded_count,
+    committed_count,
     new_warnings,
 )
 from ..observers.discrimination import NONE, SENSOR_FAULT
@@ -308,7 +308,7 @@ class Diagnoser:
         S = self.state
         o = S.observer
         det = o.scal[DET_TIME]
-        ok = exceeded_count(self._declared()[1].scal) == 0.0
+        ok = committed_count(self._declared()[1].scal) == 0.0
         return DiagnoserOutput(
             self._in.t_seen,
             S.f.copy(),
