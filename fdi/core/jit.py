@@ -8,10 +8,11 @@ own, so they need no reference counting; with it, every read of an array inside 
 costs an atomic increment and decrement, which cost more than the arithmetic (3.1
 against 1.7 us for the paper arm's model terms, measured here). Batches run the one
 compiled loop on Python threads (``fdi.sim.batch``), so there is no second, parallel
-loop to compile. A kernel called from another kernel is compiled a second time, as its
-inner twin without a Python entry, and ``subkernel`` makes only that twin, for a kernel
-only kernels call (docs/engine.md, "The first compile"). While fdi compiles, numba's code
-generation is changed in two steps (``fdi.core.codegen``).
+loop to compile. A kernel called from another kernel is compiled there as its inner
+twin, without a Python entry, and whole (once more) only where Python calls it;
+``subkernel`` makes only the twin, for a kernel only kernels call (docs/engine.md, "The
+first compile"). While fdi compiles, numba's code generation is changed in two steps
+(``fdi.core.codegen``).
 """
 
 from __future__ import annotations
