@@ -7,7 +7,7 @@ timers (the compile events, the pipeline's passes and LLVM's pass timings), on t
 It prints the CPU time of the whole compile, the time in LLVM, and what each compiled
 kernel cost, split into numba's typing and lowering, LLVM's optimisation of the kernel
 itself and of its CPython wrapper, the re-optimisation of everything it links in, and the
-machine code.
+machine code; then each kernel's own share of numba's Python.
 """
 
 from __future__ import annotations
@@ -47,6 +47,32 @@ def _category(record_name: str) -> str:
     return "other"
 
 
+def _python_own(llvm: list, compiles: list) -> dict[str, float]:
+    """Each kernel's own time in numba's Python [s, wall]: its compile, less the compiles
+    nested in it (the kernels it calls, typed inside its own typing) and less LLVM's time
+    while it was the innermost compile."""
+    own: dict[str, float] = defaultdict(float)
+    stack: list[list] = []  # [name, start, time of the nested compiles and of LLVM]
+    llvm_start = 0.0
+    for ts, ev in sorted(llvm + compiles, key=lambda e: e[0]):
+        if ev.kind == "numba:llvm_lock":
+            if ev.is_start:
+                llvm_start = ts
+            elif stack:
+                stack[-1][2] += ts - llvm_start
+        elif ev.is_start:
+            d = ev.data["dispatcher"]
+            stack.append(
+                [f"{d.py_func.__module__.removeprefix('fdi.')}.{d.py_func.__qualname__}", ts, 0.0]
+            )
+        else:
+            name, start, inner = stack.pop()
+            own[name] += ts - start - inner
+            if stack:
+                stack[-1][2] += ts - start
+    return own
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--arm", default="reyes_kelly")
@@ -62,7 +88,10 @@ def main() -> None:
 
     cfg = fdi.load_config(CONFIGS / f"{args.arm}.yaml")
     cpu0 = time.process_time()
-    with event.install_recorder("numba:llvm_lock") as llvm:
+    with (
+        event.install_recorder("numba:llvm_lock") as llvm,
+        event.install_recorder("numba:compile") as compiles,
+    ):
         fdi.simulate(cfg, "fault")
     cpu = time.process_time() - cpu0
     in_llvm, start = 0.0, 0.0
@@ -71,6 +100,7 @@ def main() -> None:
             start = ts
         else:
             in_llvm += ts - start
+    python_own = _python_own(llvm.buffer, compiles.buffer)
 
     rows = []
     totals: dict[str, float] = defaultdict(float)
@@ -100,6 +130,12 @@ def main() -> None:
     for total, name, split, siglen in sorted(rows, key=lambda r: -r[0])[: args.top]:
         parts = ", ".join(f"{k} {v:.1f}" for k, v in split.items() if v >= 0.05)
         print(f"  {total:6.1f}  {name} [{siglen}]: {parts}")
+    print(
+        f"the {args.top} costliest kernels in numba's Python [s, wall; its own, not what it calls]:"
+    )
+    for name, sec in sorted(python_own.items(), key=lambda r: -r[1])[: args.top]:
+        print(f"  {sec:6.1f}  {name}")
+    print(f"  {sum(python_own.values()):6.1f}  in all")
     sys.stdout.flush()
 
 
