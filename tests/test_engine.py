@@ -141,11 +141,21 @@ def test_a_run_whose_plant_is_outside_takes_one_sample_per_call():
     assert R.status[0] == 3 and not np.array_equal(R.q, q0)
 
 
+def _said_by(args: list[str], cwd, env: dict[str, str] | None = None) -> list[str]:
+    """The words a fresh Python process printed, run with ``args`` in ``cwd``."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True,
+        timeout=120, check=True,
+    )  # fmt: skip
+    return done.stdout.split()
+
+
 def test_the_same_sources_elsewhere_load_the_compiled_kernels(tmp_path):
     # a clone's tests beside an installed wheel: the cache is keyed by content, not path
     import shutil
-    import subprocess
-    import sys
     from pathlib import Path
 
     package = Path(fdi.__file__).parent
@@ -158,18 +168,10 @@ def test_the_same_sources_elsewhere_load_the_compiled_kernels(tmp_path):
         "sum(matmul.stats.cache_misses.values()))"
     )
     env = {**os.environ, "FDI_CACHE_DIR": str(tmp_path / "cache")}
-    said = []
-    for root in (package.parent, copy):
-        out = subprocess.run(
-            [sys.executable, "-c", probe],
-            env={**env, "PYTHONPATH": str(root)},
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=120,
-            check=True,
-        )
-        said.append(out.stdout.split())
+    said = [
+        _said_by(["-c", probe], tmp_path, {**env, "PYTHONPATH": str(root)})
+        for root in (package.parent, copy)
+    ]
     assert said[0][0] == str(package / "__init__.py") and said[0][1:] == ["0", "1"]
     assert said[1][0] == str(copy / "fdi" / "__init__.py") and said[1][1:] == ["1", "0"]
 
@@ -275,21 +277,8 @@ print(out, len(twice.overloads), len(inner.overloads), pending, twice(a, 1),
 def test_a_kernel_called_from_kernels_is_compiled_without_its_python_entry(tmp_path):
     # its inner twin: no Python entry, no machine code of its own, cached as a module
     # that a later process's new caller links in; called from Python, the kernel itself
-    import subprocess
-    import sys
-
     (tmp_path / "twins.py").write_text(_TWINS)
-    said = []
-    for which in ("first", "later"):
-        out = subprocess.run(
-            [sys.executable, str(tmp_path / "twins.py"), which],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=120,
-            check=True,
-        )
-        said.append(out.stdout.split())
+    said = [_said_by([str(tmp_path / "twins.py"), which], tmp_path) for which in ("first", "later")]
     # total, then: twice compiled only as the twin, its code pending, then from Python
     assert said[0] == ["2.5", "0", "1", "True", "-0.5", "0", "0"]
     # spread, in a later process: the twin's module loaded from the cache, and the
