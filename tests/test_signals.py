@@ -74,6 +74,31 @@ def test_a_signal_on_a_busy_machine_is_one_line_and_its_exit_code(sig, code, del
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".run.partial")]
 
 
+SIGTERM_AS_HANDLERS_GO_IN = """
+import os, signal, sys
+real = signal.signal
+
+def then_sigterm(sig, handler):  # SIGTERM the moment its handler is in, before SIGINT's
+    before = real(sig, handler)
+    if sig == signal.SIGTERM:
+        os.kill(os.getpid(), signal.SIGTERM)
+    return before
+
+signal.signal = then_sigterm
+from fdi.cli.entry import sim
+sys.argv[0] = "fdi-sim"
+sys.exit(sim())
+"""
+
+
+def test_a_sigterm_while_the_handlers_go_in_is_143_and_one_line(tmp_path):
+    # the race a 0 s delay on a busy machine hit now and then, made certain
+    cmd = [sys.executable, "-c", SIGTERM_AS_HANDLERS_GO_IN, "--robot", str(REAL)]
+    done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert done.returncode == 143, done.stderr
+    assert done.stderr == "fdi-sim: interrupted\n"
+
+
 def test_ctrl_c_while_a_campaign_starts_on_a_busy_machine_is_130(busy, tmp_path):
     pytest.importorskip("dask.distributed")
     spec = tmp_path / "spec.yaml"

@@ -15,8 +15,10 @@ __all__ = ["campaign", "diagnose", "init", "robots", "sim"]
 def _run(prog: str, module: str, func: str) -> int:
     from ..io.run_folder import exit_code, signal_received, terminate_as_interrupt
 
-    terminate_as_interrupt()
     try:
+        # inside the try: a SIGTERM that comes once its handler is in, while the SIGINT
+        # handler goes in, is an interrupt like any later one
+        terminate_as_interrupt()
         code = int(getattr(importlib.import_module(module, "fdi"), func)())
     except KeyboardInterrupt as exc:
         sys.stderr.write(f"{prog}: interrupted\n")
