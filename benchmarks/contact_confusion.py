@@ -25,10 +25,11 @@ link found (exact, within one link); what the PI observer learned from contacts 
 ended; and the goals of issue 22.
 
     python contact_confusion.py [--arms reyes_kelly panda ur5 kinova] [--per 4] [--seed 0]
-        [--plant mujoco]
+        [--plant mujoco] [--set plant.coulomb.law=tanh]
 
 ``--plant mujoco``: MuJoCo integrates the arm and its F/T sensor reads the force
-(``plant.engine: mujoco``, the ``mujoco`` extra).
+(``plant.engine: mujoco``, the ``mujoco`` extra); ``--set KEY=VALUE`` overrides every
+config (``--set plant.coulomb.law=tanh``: MuJoCo with fdi's friction law).
 """
 
 from __future__ import annotations
@@ -175,13 +176,15 @@ def draws(arm: str, per: int, seed: int) -> list[tuple[str, int, str, list[str],
     return out
 
 
-def run_arm(arm: str, per: int, seed: int, plant: str = "pinocchio") -> list[dict]:
+def run_arm(
+    arm: str, per: int, seed: int, plant: str = "pinocchio", extra: tuple[str, ...] = ()
+) -> list[dict]:
     plan = draws(arm, per, seed)
     base = load_config(CONFIGS / f"{arm}.yaml")
     robot = base.robot.build()
     order = {link_name(robot, j): j for j in range(1, robot.model.njoints)}
     engine = f"plant.engine={plant}"
-    configs = [load_config(CONFIGS / f"{arm}.yaml", [*o, engine]) for _, _, _, o, _ in plan]
+    configs = [load_config(CONFIGS / f"{arm}.yaml", [*o, engine, *extra]) for _, _, _, o, _ in plan]
     out = fdi.simulate_batch(configs, [p[2] for p in plan], robots={base.robot: robot})
     rows = []
     for (truth, k, _, _, drawn), r in zip(plan, out, strict=True):
@@ -274,10 +277,11 @@ def main() -> None:
     ap.add_argument("--per", type=int, default=4, help="runs of 'none' per posture")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--plant", choices=("pinocchio", "mujoco"), default="pinocchio")
+    ap.add_argument("--set", action="append", default=[], help="override every config")
     args = ap.parse_args()
     for arm in args.arms:
         start = time.perf_counter()
-        report(arm, run_arm(arm, args.per, args.seed, args.plant))
+        report(arm, run_arm(arm, args.per, args.seed, args.plant, tuple(args.set)))
         print(f"\n({time.perf_counter() - start:.0f} s on this machine)")
 
 

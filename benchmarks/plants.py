@@ -2,11 +2,13 @@
 "MuJoCo"): the detection time, the diagnosis and the final estimate of the fault and
 accommodated scenarios, and the real-time factor of each, in one run on this machine.
 
-``--frictionless`` drops the Coulomb friction from both plants, which model it
-differently (a tanh against MuJoCo's friction-loss constraint): what remains is the
-integration, the sensor and the joint limits. Needs the ``mujoco`` extra.
+By default MuJoCo's Coulomb friction is its own friction-loss constraint, another law than
+fdi's tanh. ``--coulomb-law tanh`` gives MuJoCo fdi's law (``plant.coulomb.law: tanh``), so
+that both plants feel the same friction; ``--frictionless`` drops the Coulomb friction from
+both. What then remains is the integration, the sensor and the joint limits. Needs the
+``mujoco`` extra.
 
-    python benchmarks/plants.py [--frictionless] [--horizon 10]
+    python benchmarks/plants.py [--frictionless | --coulomb-law tanh] [--horizon 10]
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frictionless", action="store_true")
+    ap.add_argument("--coulomb-law", choices=("frictionloss", "tanh"), default="frictionloss")
     ap.add_argument("--horizon", type=float, default=None, help="[s] (default: the config's)")
     args = ap.parse_args()
     extra = []
@@ -42,7 +45,10 @@ def main() -> None:
             zero = "[" + ", ".join(["0.0"] * base.n) + "]"
             over += [f"plant.coulomb.positive={zero}", f"plant.coulomb.negative={zero}"]
         cfgs = [
-            fdi.load_config(path, [*over, f"plant.engine={e}"]) for e in ("pinocchio", "mujoco")
+            fdi.load_config(path, [*over, "plant.engine=pinocchio"]),
+            fdi.load_config(
+                path, [*over, "plant.engine=mujoco", f"plant.coulomb.law={args.coulomb_law}"]
+            ),
         ]
         b = np.asarray(base.fault.value, dtype=float) if base.fault.kind == "bias" else None
         for scenario in ("fault", "accommodated"):

@@ -180,6 +180,7 @@ def test_fdi_sim_runs_on_mujoco_and_says_so(tmp_path):
     assert cli.main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["plant_engine"] == "mujoco"
+    assert summary["coulomb_law"] == "frictionloss"  # MuJoCo's own, unless asked
     assert summary["scenarios"]["fault"]["engine"] == "mujoco"
     assert summary["scenarios"]["fault"]["detection_time"] is not None
 
@@ -204,18 +205,21 @@ def test_a_state_mujoco_resets_fails_the_run_instead(tmp_path, monkeypatch, capl
 SHIPPED = ["kinova", "panda", "reyes_kelly", "reyes_kelly_ideal", "ur5", "z1"]
 
 
+@pytest.mark.parametrize("friction", ["frictionless", "tanh"])
 @pytest.mark.parametrize("name", SHIPPED)
-def test_every_shipped_config_diagnoses_alike_on_both_plants(name):
+def test_every_shipped_config_diagnoses_alike_on_both_plants(name, friction):
     # the validation, on what only the plant can change: without the Coulomb
-    # friction (which the plants model differently, docs/model.md) the same detection to
-    # 2 ms, the same diagnosis, the estimates within 1 N (they agree to 0.005 N at 10 s)
+    # friction, or with fdi's law on MuJoCo too (plant.coulomb.law: tanh; MuJoCo's own
+    # friction loss is another law, docs/model.md), the same detection to 2 ms, the same
+    # diagnosis, the estimates within 1 N (they agree to 0.005 N at 10 s)
     base = load_config(CONFIGS / f"{name}.yaml")
     zero = "[" + ", ".join(["0.0"] * base.n) + "]"
-    over = [f"plant.coulomb.positive={zero}", f"plant.coulomb.negative={zero}"]
-    over.append(f"simulation.horizon={base.fault.onset + 0.3}")
+    over = [f"simulation.horizon={base.fault.onset + 0.3}"]
+    if friction == "frictionless":
+        over += [f"plant.coulomb.positive={zero}", f"plant.coulomb.negative={zero}"]
     runs = [
-        fdi.simulate(load_config(CONFIGS / f"{name}.yaml", [*over, f"plant.engine={e}"]), "fault")
-        for e in ("pinocchio", "mujoco")
+        fdi.simulate(load_config(CONFIGS / f"{name}.yaml", [*over, *e]), "fault")
+        for e in (["plant.engine=pinocchio"], ["plant.engine=mujoco", "plant.coulomb.law=tanh"])
     ]
     a, m = (r.summary for r in runs)
     assert a.detection_time is not None and m.detection_time is not None

@@ -145,6 +145,7 @@ def _simulate_into(
         "ideal": bool(args.ideal),
         "overrides": list(args.set),
         "plant_engine": cfg.plant.engine,  # who integrated the true arm (--plant or the config)
+        "coulomb_law": cfg.plant.coulomb_law,  # its dry friction: tanh or MuJoCo's frictionloss
         "completed": False,
         "files": [],  # exactly the files of this run, summary.json aside
         "scenarios": {},

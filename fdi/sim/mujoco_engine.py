@@ -64,7 +64,7 @@ def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
     # (more than the step costs)
     run_sample = entry_point(advance, R, 0)
     time_at = entry_point(time_of, 0, R.params.dt, R.params.rate)
-    with plant.warnings_kept() as said:
+    with plant.acting() as said:
         try:
             _advance(R, k_end, plant, run_sample, time_at)
         finally:

@@ -2,7 +2,8 @@
 trusting it on a robot (``plant.engine: mujoco``, docs/model.md "MuJoCo").
 
 MuJoCo integrates the arm of ``fdi.world.mujoco_model.mjcf`` with its own dynamics, its
-friction-loss and joint-limit constraints and its RK4 (``Euler``, semi-implicit, for
+friction-loss (or fdi's tanh law, ``fdi.world.mujoco_friction``) and joint-limit
+constraints and its RK4 (``Euler``, semi-implicit, for
 ``plant.integrator: semi_implicit``), ``substeps`` steps per control
 period with the controller's torque held in ``qfrc_applied``. The person's force and the
 ``contact`` section are world forces applied through ``xfrc_applied`` at their points (the
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from typing import Any
 
 import numpy as np
@@ -28,6 +29,7 @@ from ..model.robot import Robot
 from ..model.sensor import SensorConfig, sensor_params, sensor_wrench
 from .contact import ContactParams, contact_force
 from .interaction import interaction_force
+from .mujoco_friction import PassiveFriction
 from .mujoco_model import (
     SENSOR_BODY,
     SENSOR_SITE,
@@ -124,13 +126,14 @@ class MujocoPlant:
         timestep = dt / params.substeps
         integrator = "Euler" if params.semi_implicit else "RK4"
         self.xml: str | None = None
+        loss = params.coulomb and cfg.coulomb_law == "frictionloss"
         if cfg.mujoco.mjcf is None:
             armature = np.zeros(n) if cfg.armature is None else np.asarray(cfg.armature, float)
             self.xml = mjcf(
                 robot,
                 timestep=timestep,
                 # one magnitude per joint: MuJoCo's friction loss is symmetric
-                frictionloss=params.mean if params.coulomb else np.zeros(n),
+                frictionloss=params.mean if loss else np.zeros(n),
                 armature=armature,
                 limits=cfg.joint_limits,
                 integrator=integrator,
@@ -158,6 +161,10 @@ class MujocoPlant:
         self.joints = arm.joints
         self.q = np.array(q0, dtype=float)  # (nq,) Pinocchio's coordinates of qpos
         self.set_state(q0, v0)
+        # fdi's tanh law as MuJoCo's passive force (plant.coulomb.law: tanh)
+        self._friction = (
+            PassiveFriction(mj, d, params, arm.joints.dof) if params.coulomb and not loss else None
+        )
         self._force = (int(force[0]), as_array(force[1]), bool(force[2]))
         # views into MjData, whose buffers do not move: the kernels write and read them
         tool = self.model.body(SENSOR_BODY).id
@@ -219,6 +226,17 @@ class MujocoPlant:
         finally:
             mj.set_mju_user_warning(before)
 
+    @contextmanager
+    def acting(self) -> Iterator[list[str]]:
+        """A run's context: ``warnings_kept``, and fdi's friction law installed in MuJoCo
+        when the plant has it (``fdi.world.mujoco_friction``), once for the whole run
+        rather than at each ``sense`` and ``step``, which install it when outside."""
+        with ExitStack() as stack:
+            kept = stack.enter_context(self.warnings_kept())
+            if self._friction is not None:
+                stack.enter_context(self._friction.acting())
+            yield kept
+
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """The arm at q (nq,) in Pinocchio's coordinates, v (n,)."""
         to_mujoco(self.joints, q, self._qpos)
@@ -250,6 +268,9 @@ class MujocoPlant:
     def sense(self, t: float, out: np.ndarray) -> None:
         """The wrist sensor at t, converted to the task force out (m,) [N, N m] in fdi's
         sign: the state as it is, the forces applied at t."""
+        if self._friction is not None and not self._friction.installed:
+            with self._friction.acting():
+                return self.sense(t, out)
         mj, d = self._mj, self.data
         # mj_forward in two parts: the forces are applied at the points the position
         # stage places (xfrc_applied enters only the acceleration stage and its sensors);
@@ -280,6 +301,9 @@ class MujocoPlant:
     def step(self, t: float, tau: np.ndarray, dt: float) -> bool:
         """One control period from t with tau (n,) [N m] held; False when the state blew
         up (MuJoCo then resets it to the initial state, with a warning)."""
+        if self._friction is not None and not self._friction.installed:
+            with self._friction.acting():
+                return self.step(t, tau, dt)
         mj, model, d, J = self._mj, self.model, self.data, self.joints
         w0, w1, w2 = self._warnings
         before = w0.number + w1.number + w2.number

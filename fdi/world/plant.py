@@ -86,10 +86,10 @@ class PlantWork(NamedTuple):
 
 def plant_stiffness(robot: Robot, cfg: PlantConfig, q: np.ndarray, dt: float) -> Stiffness:
     """The stiffest joint of the true arm of ``cfg`` at q (``fdi.model.stiffness``). On
-    MuJoCo the Coulomb friction is its friction-loss constraint, solved within the step,
-    not the stiff tanh of fdi's plant: it sets no time scale."""
+    MuJoCo the Coulomb friction is by default its friction-loss constraint, solved within
+    the step, not the stiff tanh of fdi's plant: it sets no time scale."""
     coulomb = np.maximum(cfg.coulomb_positive, cfg.coulomb_negative)
-    if cfg.engine == "mujoco":
+    if cfg.engine == "mujoco" and cfg.coulomb_law == "frictionloss":
         coulomb = np.zeros_like(coulomb)
     limit = SEMI_IMPLICIT_LIMIT if cfg.integrator == "semi_implicit" else RK4_LIMIT
     return stiffness(robot, coulomb, cfg.coulomb_velocity, q, dt, limit)

@@ -12,7 +12,7 @@ from ..core.bounds import check_mass_scale, check_substeps
 from ..core.errors import ConfigError
 from ..core.frozen import record
 from .mujoco_config import MujocoModelConfig
-from .names import INTEGRATORS, PLANT_ENGINES
+from .names import COULOMB_LAWS, INTEGRATORS, PLANT_ENGINES
 
 if TYPE_CHECKING:
     from ..core.schema import Section
@@ -27,6 +27,10 @@ class PlantConfig:
     coulomb_positive, coulomb_negative: Coulomb friction magnitude for v > 0 and v < 0,
         (n,) [N m]; the torque opposes motion: -f_C tanh(v / coulomb_velocity).
     coulomb_velocity: regularisation speed of sign(v) [rad/s].
+    coulomb_law: ``tanh`` (the law above; fdi's plant has only it) or ``frictionloss``
+        (MuJoCo's friction-loss constraint, the mean of the two magnitudes: MuJoCo's
+        default); on MuJoCo, ``tanh`` adds the law above as a passive force
+        (``fdi.world.mujoco_friction``), so that both plants feel the same friction.
     mass_scale: every link's mass and inertia multiplied by this (parameter error).
     force_noise_std: white noise on the force sensor, (m,) [N].
     velocity_noise_std: white noise on the measured joint velocity, (n,) [rad/s].
@@ -56,18 +60,26 @@ class PlantConfig:
     armature: np.ndarray | None = None  # (n,)
     integrator: str = "rk4"
     mujoco: MujocoModelConfig = MujocoModelConfig()
+    coulomb_law: str = "tanh"
 
     @classmethod
     def parse(cls, sec: Section, n: int, m: int) -> PlantConfig:
         """The ``plant`` section for an arm of n joints and m task axes."""
+        engine = sec.choice("engine", PLANT_ENGINES, "pinocchio")
         c = sec.section("coulomb", required=False)
         pos = c.vector("positive", n, 0.0, nonneg=True)
         neg = c.vector("negative", n, pos.tolist(), nonneg=True)
         velocity = c.number("velocity", 0.01, positive=True)
+        law_given = c.raw("law", None) is not None
+        law = c.choice("law", COULOMB_LAWS, "frictionloss" if engine == "mujoco" else "tanh")
+        if engine != "mujoco" and law != "tanh":
+            raise ConfigError(
+                f"{c.key('law')}: got {law!r}, expected tanh: fdi's own plant has no "
+                "friction-loss constraint (it is MuJoCo's: plant.engine: mujoco)"
+            )
         scale = sec.number("mass_scale", 1.0, positive=True)
         check_mass_scale(scale)
         armature = sec.vector("armature", n, 0.0, nonneg=True)
-        engine = sec.choice("engine", PLANT_ENGINES, "pinocchio")
         plant = cls(
             coulomb_positive=pos,
             coulomb_negative=neg,
@@ -83,6 +95,7 @@ class PlantConfig:
             armature=armature,
             integrator=sec.choice("integrator", INTEGRATORS, "rk4"),
             mujoco=MujocoModelConfig.parse(sec, engine),
+            coulomb_law=law,
         )
         check_substeps(plant.substeps, sec.key("substeps"))
         if plant.engine != "mujoco" and np.any(armature):
@@ -94,7 +107,7 @@ class PlantConfig:
             theirs = {
                 "armature": np.any(armature),
                 "mass_scale": scale != 1.0,
-                "coulomb": np.any(pos) or np.any(neg),
+                "coulomb": np.any(pos) or np.any(neg) or law_given,
             }
             for key, given in theirs.items():
                 if given:
