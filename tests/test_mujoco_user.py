@@ -228,12 +228,17 @@ def test_an_mjcf_that_does_not_move_as_the_urdf_is_refused(imported, tmp_path):
             "hold it; drop plant.coulomb (--set plant.coulomb=null)",
         ),
         (
+            [*FRICTIONLESS, "plant.mjcf={mjcf}", "plant.coulomb.law=tanh"],
+            "plant.coulomb: the plant is plant.mjcf's model, whose own inertials and joints "
+            "hold it; drop plant.coulomb (--set plant.coulomb=null)",
+        ),
+        (
             [*FRICTIONLESS, "plant.mjcf={mjcf}", "plant.mass_scale=1.05"],
             "plant.mass_scale: the plant is plant.mjcf's model, whose own inertials and "
             "joints hold it; drop plant.mass_scale",
         ),
     ],
-    ids=["engine", "collisions", "missing", "coulomb", "mass_scale"],
+    ids=["engine", "collisions", "missing", "coulomb", "coulomb-law", "mass_scale"],
 )
 def test_the_mjcf_keys_are_checked(imported, extra, message):
     extra = [e.replace("{mjcf}", str(imported)) for e in extra]

@@ -12,7 +12,8 @@ fdi's plant. The law's arithmetic is fdi's kernel, called through its entry poin
 ``mjcb_passive`` is one pointer for the whole process, not per model. So it is installed
 only while a plant steps (``acting``) and then dispatches by MjData: another MjData stepped
 meanwhile (a caller's own MuJoCo, in another thread) gets the callback that was installed
-before, which is put back when the last acting plant leaves.
+before, if that is a Python callable, and it is put back when the last acting plant
+leaves. A caller who sets ``mjcb_passive`` while a plant of this law runs replaces it.
 """
 
 from __future__ import annotations
