@@ -30,11 +30,13 @@ def measure(linkage: str, arms: list[str], repeat: int) -> dict[str, dict[str, o
     os.environ["FDI_CACHE_DIR"] = tempfile.mkdtemp(prefix=f"fdi-linkage-{linkage}-")
     from numba.core.registry import CPUDispatcher
 
+    import fdi.core.call_types as call_types
     import fdi.core.codegen as codegen
     import fdi.core.jit as jit
 
-    if linkage == "numba":  # numba's own code generation, without fdi's changes
+    if linkage == "numba":  # numba's own code generation and typing, without fdi's changes
         codegen.uninstall()
+        call_types.uninstall()
         jit._Kernel._numba_type_ = CPUDispatcher._numba_type_  # no inner twins
     import fdi
     from fdi.sim.scenarios import execute

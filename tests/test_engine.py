@@ -242,6 +242,55 @@ def test_the_kernels_a_kernel_links_in_are_internal_to_it(tmp_path, monkeypatch)
     assert linkages("outer_numba", "inner_numba") == {"linkonce_odr"}, seen
 
 
+_TYPED = """
+import numba
+from fdi.core.jit import kernel
+
+
+@kernel
+def mixed(a, i):
+    return a[i] * a[i + 1] - a[i] / a[i + 1] + abs(a[i])
+
+
+@numba.njit
+def mixed_numba(a, i):
+    return a[i] * a[i + 1] - a[i] / a[i + 1] + abs(a[i])
+"""
+
+
+def test_the_typing_of_builtin_calls_is_remembered_inside_fdis_compiles_only(tmp_path, monkeypatch):
+    # numba types a builtin call again at each pass of type inference and in lowering,
+    # trying every template each time; inside fdi's compiles each distinct call is typed
+    # once, numba's own compiles elsewhere in the process are left to numba
+    import importlib.util
+    from collections import Counter
+
+    from numba.core.types import functions
+
+    import fdi.core.call_types as call_types
+
+    numbas = functions.BaseFunction.get_call_type.__wrapped__
+    typed: dict[bool, Counter] = {True: Counter(), False: Counter()}
+
+    def spy(self, context, args, kws):
+        from fdi.core import codegen
+
+        if type(self) is functions.Function:
+            typed[codegen.inside()][(self.typing_key, tuple(args))] += 1
+        return numbas(self, context, args, kws)
+
+    monkeypatch.setattr(call_types, "_seen", {})
+    monkeypatch.setattr(functions.BaseFunction, "get_call_type", call_types.remembered(spy))
+    (tmp_path / "typed.py").write_text(_TYPED)
+    spec = importlib.util.spec_from_file_location("typed", tmp_path / "typed.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    a = np.array([1.5, -0.25, 4.0])
+    assert mod.mixed(a, 0) == mod.mixed_numba(a, 0) == 1.5 * -0.25 - 1.5 / -0.25 + 1.5
+    assert typed[True] and set(typed[True].values()) == {1}, typed[True]
+    assert max(typed[False].values()) > 1, typed[False]  # numba's own: typed again
+
+
 _TWINS = """
 import sys
 import numpy as np

@@ -32,7 +32,7 @@ from .signals import deferred_signals
 with deferred_signals():
     from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
 
-__all__ = ["compiling"]
+__all__ = ["compiling", "inside"]
 
 _state = threading.local()  # .stack: whether each fdi compile on this thread is inner
 
@@ -42,6 +42,11 @@ def _stack() -> list[bool]:
     if stack is None:
         stack = _state.stack = []
     return stack
+
+
+def inside() -> bool:
+    """This thread is compiling one of fdi's kernels."""
+    return bool(_stack())
 
 
 @contextmanager

@@ -12,7 +12,8 @@ loop to compile. A kernel called from another kernel is compiled there as its in
 twin, without a Python entry, and whole (once more) only where Python calls it;
 ``subkernel`` makes only the twin, for a kernel only kernels call (docs/engine.md, "The
 first compile"). While fdi compiles, numba's code generation is changed in two steps
-(``fdi.core.codegen``).
+(``fdi.core.codegen``), and its typing of builtin calls is remembered
+(``fdi.core.call_types``).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from . import codegen
+from . import call_types, codegen  # noqa: F401  (call_types: installed on import)
 from .errors import FdiError
 from .signals import deferred_signals
 
