@@ -200,6 +200,62 @@ def test_impedance_controller_from_config_gives_the_simulators_torque(panda_run)
     )
 
 
+def _bad_terms(T):
+    """A caller's mistakes with the terms, each with the line it gets."""
+    yield (
+        {"M": T.M},
+        "terms is a dict, expected fdi's Terms (robot.terms(q, v), or a Diagnoser's terms)",
+    )
+    yield T._replace(J=T.J[:, :2].copy()), f"terms.J has shape (3, 2), expected (3, {T.M.shape[0]})"
+    yield (
+        T._replace(M=T.M.astype(np.float32)),
+        "terms.M is a float32 array of shape (7, 7), expected a float64 array of shape (7, 7)",
+    )
+    ro = T.bias.copy()
+    ro.setflags(write=False)
+    yield (
+        T._replace(bias=ro),
+        (
+            "terms.bias is a read-only or strided view, expected a writable C-contiguous array "
+            "(np.ascontiguousarray(x).copy())"
+        ),
+    )
+
+
+def test_a_callers_terms_are_checked_before_a_compiled_step_reads_them():
+    # the entry points unbox without checking types and index without bounds: a wrong
+    # record would be read as a right one; each gets one line naming the field instead
+    cfg = load_config(PANDA)
+    robot = cfg.robot.build()
+    ctrl = fdi.ImpedanceController.from_config(PANDA)
+    obs = fdi.FaultObserver(robot, cfg.observer)
+    contact = fdi.ContactObserver(robot, cfg.momentum, cfg.simulation.dt, cfg.observer.stream)
+    q, v, f = cfg.simulation.q0, np.zeros(7), np.zeros(3)
+    T = robot.terms(q, v, joints=True)
+    calls = {
+        "ImpedanceController.update": lambda terms: ctrl.update(0.0, q, v, f, terms=terms),
+        "FaultObserver.update": lambda terms: obs.update(0.0, q, v, None, f, terms=terms),
+        "ContactObserver.update": lambda terms: contact.update(0.0, q, v, None, f, terms=terms),
+    }
+    for who, call in calls.items():
+        for terms, line in _bad_terms(T):
+            with pytest.raises(FdiError) as e:
+                call(terms)
+            assert str(e.value) == f"{who}: {line}"
+    # the contact diagnosis reads each link's Jacobian: terms without them are refused
+    with pytest.raises(FdiError) as e:
+        contact.update(0.001, q, v, None, f, terms=robot.terms(q, v))
+    assert str(e.value) == (
+        "ContactObserver.update: terms.Jj has shape (0, 6, 7), expected (7, 6, 7) "
+        "(robot.terms(q, v, joints=True))"
+    )
+    # robot.terms' own, and the same object again (checked once), are taken
+    tau = ctrl.update(0.002, q, v, f, terms=T).copy()
+    assert np.array_equal(ctrl.update(0.002, q, v, f, terms=T), tau)
+    assert obs.update(0.002, q, v, None, f, terms=T).valid
+    assert contact.update(0.002, q, v, None, f, terms=T).valid
+
+
 def test_a_live_loop_compiles_and_loads_nothing_after_construction(monkeypatch):
     """Every kernel the update of a Diagnoser, an ImpedanceController and the observers
     alone calls is compiled (or loaded) when they are built, so the first period of a live

@@ -24,6 +24,7 @@ from ..model import rigid_body
 from ..model.rigid_body import Terms
 from ..model.robot import Robot
 from ..model.spec import load_sections
+from ..model.terms_check import TermsCheck
 from .controller import (
     SATURATED,
     SIGMA_MIN,
@@ -96,6 +97,7 @@ class ImpedanceController:
             reference, int(self.trajectory.code), np.zeros(1), 0.0, r.p, r.dp, r.ddp, r.R
         )
         self._ctrl: Any = None  # controller_step's entry point, for the terms' types
+        self._check_terms = TermsCheck(n, m, None, "ImpedanceController.update")
         self._rb = robot.compiled
         if self._rb is not None:
             self._work = rigid_body.new_work(self._rb)
@@ -160,6 +162,8 @@ class ImpedanceController:
         The trajectory's clock starts at the first call. terms: the model terms at (q, v)
         if the caller has them (``Diagnoser.terms`` after its step on the same sample).
         Returns a view, valid until the next call; ``output()`` has the rest."""
+        if terms is not None:  # before anything is written: a refused call changes nothing
+            terms = self._check_terms(terms)
         for name, x, buf in (("q", q, self._q), ("v", v, self._v), ("f", f, self._f)):
             a = np.asarray(x)
             if a.shape != buf.shape or a.dtype.kind not in "fiu":

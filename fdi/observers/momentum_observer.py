@@ -25,6 +25,7 @@ from ..core.jit import entry_point
 from ..model import rigid_body
 from ..model.robot import Robot, Terms
 from ..model.spec import load_sections
+from ..model.terms_check import TermsCheck
 from .declarations import committed_count, declaration_report, new_warnings
 from .discrimination import SENSOR_FAULT
 from .momentum_kernel import momentum_step
@@ -107,6 +108,9 @@ class ContactObserver:
     ) -> None:
         self.robot = robot
         self.n, self.m = robot.nv, robot.m
+        self._check_terms = TermsCheck(
+            self.n, self.m, robot.model.njoints - 1, "ContactObserver.update"
+        )
         self.params = momentum_params(cfg, robot, dt)
         self.policy = policy if policy is not None else StreamPolicy()
         self._limits = sample_limits(robot, self.policy)
@@ -188,6 +192,8 @@ class ContactObserver:
         """Take the sample at time t [s]: the state measured now, the torque that acted over
         the period that just ended (None on the first sample) and the force reading now.
         terms: ``robot.terms(q, v, joints=True)`` if the caller has it."""
+        if terms is not None:  # before the sample is taken: a refused call changes nothing
+            terms = self._check_terms(terms)
         t = self._in.take(t, q, v, tau, f)
         q, v, f, tau_a = self._in.q, self._in.v, self._in.f, self._in.tau
         if tau is None:

@@ -28,6 +28,7 @@ from ..core.jit import entry_point
 from ..model import rigid_body
 from ..model.robot import Robot, Terms
 from ..model.spec import load_sections
+from ..model.terms_check import TermsCheck
 from .declarations import (
     DEFAULT_MARGIN,
     declaration_params,
@@ -131,6 +132,7 @@ class FaultObserver:
         self._q_prev = np.zeros(self.nq)
         self._dq = np.zeros(n)
         self._rb = robot.compiled
+        self._check_terms = TermsCheck(n, m, None, "FaultObserver.update")
         u = cfg.uncertainty
         self.declaration_params = declaration_params(
             u.force_rate, u.force_bound, u.velocity_noise, float(u.mass_error), DEFAULT_MARGIN
@@ -343,6 +345,8 @@ class FaultObserver:
     ) -> bool:
         """Take a sample as ``update`` does; returns whether it was valid (finite and
         plausible, ``fdi.observers.samples``)."""
+        if terms is not None:  # before the sample is taken: a refused call changes nothing
+            terms = self._check_terms(terms)
         t = self._in.take(t, q, v, tau, f)
         dt = t - self._t_prev if self._has_prev else 0.0
         self._gap = self._has_prev and dt > self._max_gap
