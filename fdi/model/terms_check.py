@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import FdiError
+from .rigid_body import new_terms
 from .spatial import Terms
 
 __all__ = ["TermsCheck"]
@@ -25,22 +26,9 @@ class TermsCheck:
     does not read them. who: the caller named in errors."""
 
     def __init__(self, nv: int, m: int, joints: int | None, who: str) -> None:
-        rows = 0 if joints is None else joints
-        self._shapes = {
-            "M": (nv, nv),
-            "Minv": (nv, nv),
-            "nle": (nv,),
-            "g": (nv,),
-            "Ctv": (nv,),
-            "friction": (nv,),
-            "bias": (nv,),
-            "p": (m,),
-            "J": (m, nv),
-            "Jdot_v": (m,),
-            "R": (3, 3),
-            "pos": (3,),
-            "Jj": (rows, 6, nv),
-        }
+        # the shapes of the record the compiled steps fill themselves (rigid_body.new_terms)
+        like = new_terms(nv, m, 0 if joints is None else joints)
+        self._shapes = {name: a.shape for name, a in zip(Terms._fields, like, strict=True)}
         self._joints, self._who = joints, who
         self._last: Terms | None = None
 
