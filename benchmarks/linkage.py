@@ -1,10 +1,11 @@
 """What fdi's changes to numba's code generation buy (docs/engine.md, "Why the kernels look
 the way they do"): the first compile and the step of each arm's fault run, compiled with
 numba's own (every linked kernel ``linkonce_odr``, every kernel called from kernels with
-a Python entry, its module optimised and made into machine code on its own) and with
-fdi's (``fdi.core.codegen``: linked kernels internal, and the inner twins of kernels
-called from kernels left to their callers), each in a fresh cache folder and a process
-of its own, one after the other here.
+a Python entry, its module optimised and made into machine code on its own, its typing
+and lowering numba's) and with fdi's (``fdi.core.codegen``: linked kernels internal, the
+inner twins of kernels called from kernels left to their callers, loops neither
+vectorised nor unrolled; ``fdi.core.call_types``; ``fdi.core.record_values``), each in a
+fresh cache folder and a process of its own, one after the other here.
 
     python benchmarks/linkage.py [--arms reyes_kelly panda] [--repeat 6]
 
@@ -33,10 +34,12 @@ def measure(linkage: str, arms: list[str], repeat: int) -> dict[str, dict[str, o
     import fdi.core.call_types as call_types
     import fdi.core.codegen as codegen
     import fdi.core.jit as jit
+    import fdi.core.record_values as record_values
 
     if linkage == "numba":  # numba's own code generation and typing, without fdi's changes
         codegen.uninstall()
         call_types.uninstall()
+        record_values.uninstall()
         jit._Kernel._numba_type_ = CPUDispatcher._numba_type_  # no inner twins
     import fdi
     from fdi.sim.scenarios import execute

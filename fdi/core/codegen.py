@@ -13,6 +13,9 @@ is slow twice over (docs/engine.md, "Why the kernels look the way they do"):
   in ``compiling``), is neither optimised on its own nor made into machine code: no one
   runs that code, and its callers optimise and compile its module with theirs
   (``_machine_code_on_demand`` and what goes with it).
+- LLVM neither vectorises nor unrolls fdi's loops (``_loops_as_written``): they run over
+  2 to 7 joints and 1 to 6 task axes, counts known only when the loop runs, and the copies
+  of each loop those passes make cost compile time the step did not win back.
 
 Each is a wrapper of a private method of numba's (checked on the pinned versions),
 installed once a process; where this numba lacks one, nothing is installed and only the
@@ -30,7 +33,9 @@ from typing import Any
 from .signals import deferred_signals
 
 with deferred_signals():
+    from numba.core import codegen as numba_codegen
     from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
+    from numba.core.llvm_bindings import llvm  # llvmlite's binding, as numba holds it
 
 __all__ = ["compiling", "inside"]
 
@@ -143,12 +148,41 @@ def _env_when_placed(set_env: Any) -> Any:
     return set_env_placed
 
 
+def _loops_as_written(create_pass_builder: Any) -> Any:
+    """numba's LLVM pass builder, which inside fdi's compiles leaves loops unvectorised and
+    unrolled only where a loop asks for it.
+
+    Measured here, side by side on the paper's fault run (docs/engine.md, "The first
+    compile"): with numba's loop vectorisation and unrolling, the loop's module passes and
+    machine code took 12.9 and 4.5 s of LLVM's timers; without them, and with
+    ``fdi.core.record_values``, 10.6 and 2.5 s, the step no slower on the paper's arm,
+    Panda and UR5, and the results the same bit for bit (no ``fastmath``: no pass may
+    reorder arithmetic, so neither pass changes a result).
+    """
+
+    def create_pass_builder_for_fdi(
+        tm: Any, opt: int = 2, loop_vectorize: bool = False, slp_vectorize: bool = False
+    ) -> Any:
+        if not _stack():
+            return create_pass_builder(tm, opt, loop_vectorize, slp_vectorize)
+        pto = llvm.create_pipeline_tuning_options()
+        pto.speed_level = int(opt)
+        pto.slp_vectorization = False
+        pto.loop_vectorization = False
+        pto.loop_unrolling = False
+        return llvm.create_pass_builder(tm, pto)
+
+    create_pass_builder_for_fdi.__wrapped__ = create_pass_builder  # type: ignore[attr-defined]
+    return create_pass_builder_for_fdi
+
+
 _WRAPPERS = [
     (CPUCodeLibrary, "_optimize_final_module", _internal_callees),
     (CPUCodeLibrary, "_finalize_final_module", _machine_code_on_demand),
     (JITCodeLibrary, "get_pointer_to_function", _pointer_on_demand),
     (CPUCodeLibrary, "serialize_using_object_code", _bitcode_when_pending),
     (JITCPUCodegen, "set_env", _env_when_placed),
+    (numba_codegen, "create_pass_builder", _loops_as_written),
 ]
 # what the wrappers call besides the methods they wrap
 _USED = [
@@ -159,7 +193,7 @@ _USED = [
 
 
 def install() -> dict[str, Any]:
-    """Install the wrappers once a process; numba's methods they wrap, by name."""
+    """Install the wrappers once a process; numba's functions they wrap, by name."""
     if not all(hasattr(cls, name) for cls, name, _ in _WRAPPERS) or not all(
         hasattr(cls, name) for cls, name in _USED
     ):
@@ -176,7 +210,7 @@ def install() -> dict[str, Any]:
 
 
 def uninstall() -> None:
-    """numba's own methods back (for benchmarks that compare against them)."""
+    """numba's own functions back (for benchmarks that compare against them)."""
     for cls, name, _ in _WRAPPERS:
         original = getattr(getattr(cls, name), "__wrapped__", None)
         if original is not None:

@@ -11,9 +11,10 @@ compiled loop on Python threads (``fdi.sim.batch``), so there is no second, para
 loop to compile. A kernel called from another kernel is compiled there as its inner
 twin, without a Python entry, and whole (once more) only where Python calls it;
 ``subkernel`` makes only the twin, for a kernel only kernels call (docs/engine.md, "The
-first compile"). While fdi compiles, numba's code generation is changed in two steps
-(``fdi.core.codegen``), and its typing of builtin calls is remembered
-(``fdi.core.call_types``).
+first compile"). While fdi compiles, numba's code generation is changed
+(``fdi.core.codegen``), its typing of builtin calls is remembered
+(``fdi.core.call_types``), and its lowering keeps records as values
+(``fdi.core.record_values``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from . import call_types, codegen  # noqa: F401  (call_types: installed on import)
+from . import call_types, codegen, record_values  # noqa: F401  (installed on import)
 from .errors import FdiError
 from .signals import deferred_signals
 
