@@ -16,7 +16,8 @@ import mujoco
 
 import fdi
 from fdi.core.jit import entry_point
-from fdi.sim.compiled_engine import advance
+from fdi.core.record_address import pack
+from fdi.sim.compiled_engine import advance_at
 from fdi.sim.mujoco_engine import mujoco_plant
 from fdi.sim.setup import build_run
 
@@ -39,11 +40,12 @@ def main() -> None:
     cfg = fdi.load_config(CONFIGS / f"{args.arm}.yaml", ["plant.engine=mujoco"])
     setup = build_run(cfg, "fault")
     R, plant = setup.run, mujoco_plant(setup)
-    run = entry_point(advance, R, 0)  # one sample of a sensed run per call
+    packed = pack(R)  # as the MuJoCo engine does: packed once, then by its address
+    run = entry_point(advance_at, packed.address, 0, packed.type)  # one sample per call
 
     def one_sample(k: int) -> None:
         R.status[0] = k
-        run(R, k + 1)
+        run(packed.address, k + 1, packed.type)
 
     f, tau, dt = R.state.f_true, R.state.ctrl.tau, cfg.simulation.dt
     costs = {

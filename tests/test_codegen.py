@@ -131,3 +131,92 @@ def test_loops_are_neither_vectorised_nor_unrolled_inside_fdis_compiles_only(ins
     assert pto.loop_vectorization is not inside
     assert pto.loop_unrolling is not inside
     assert pto.slp_vectorization is False
+
+
+_ADDRESS = """
+from typing import NamedTuple
+
+import numpy as np
+
+from fdi.core.jit import kernel
+from fdi.core.record_address import record_at
+
+
+class Inner(NamedTuple):
+    m: np.ndarray  # (2, 3) C
+    f: np.ndarray  # (3, 2) Fortran order
+    k: np.ndarray  # (2,) int64
+
+
+class Outer(NamedTuple):
+    a: np.ndarray  # (3,)
+    scale: float
+    count: int
+    on: bool
+    inner: Inner
+    pair: tuple  # (2,) of float
+
+
+@kernel
+def digest(r):
+    s = 0.0
+    for i in range(r.a.shape[0]):
+        s += (i + 1) * r.a[i]
+    for i in range(r.inner.m.shape[0]):
+        for j in range(r.inner.m.shape[1]):
+            s += (10 * i + j + 1) * r.inner.m[i, j] + (i + 7 * j + 3) * r.inner.f[j, i]
+    for i in range(r.inner.k.shape[0]):
+        s += (i + 5) * r.inner.k[i]
+    s += r.scale * r.count + (100.0 if r.on else 0.0) + r.pair[0] - 3.0 * r.pair[1]
+    r.a[0] = s  # written in place, into the caller's array
+    return s
+
+
+@kernel
+def digest_at(address, record_type):
+    return digest(record_at(address, record_type))
+"""
+
+
+def test_a_record_passed_by_address_reads_and_writes_as_the_record_itself(tmp_path):
+    from fdi.core.record_address import pack
+
+    (tmp_path / "address.py").write_text(_ADDRESS)
+    spec = importlib.util.spec_from_file_location("address", tmp_path / "address.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rng = np.random.default_rng(7)
+
+    def record():
+        inner = mod.Inner(
+            rng.normal(size=(2, 3)), np.asfortranarray(rng.normal(size=(3, 2))), np.array([4, -9])
+        )
+        return mod.Outer(rng.normal(size=3), 1.25, 3, True, inner, (0.5, -2.0))
+
+    direct = record()
+    by_address = direct._replace(a=direct.a.copy())
+    expected = mod.digest(direct)  # numba's own unboxing of the record
+    packed = pack(by_address)
+    assert packed.buffer.nbytes > 0 and packed.record is by_address
+    got = mod.digest_at(packed.address, packed.type)
+    assert got == expected  # bit for bit: the same value read the other way
+    assert by_address.a[0] == expected  # the kernel wrote into the caller's array
+    assert np.array_equal(by_address.a[1:], direct.a[1:])
+
+
+def test_a_record_member_that_cannot_be_passed_by_address_is_named():
+    from typing import NamedTuple
+
+    from fdi.core.errors import FdiError
+    from fdi.core.record_address import pack
+
+    class Odd(NamedTuple):
+        a: np.ndarray
+        ratio: np.float32
+
+    with pytest.raises(FdiError) as e:
+        pack(Odd(np.zeros(2), np.float32(0.5)))
+    assert str(e.value) == (
+        "record[1]: a float32 cannot be passed by address; expected arrays, 64-bit numbers, "
+        "bools and records of them"
+    )

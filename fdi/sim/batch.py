@@ -24,11 +24,12 @@ import numpy as np
 
 from ..core.errors import FdiError, SimulationError
 from ..core.jit import compile_notice
+from ..core.record_address import pack
 from ..model.robot import Robot
 from ..model.spec import RobotSpec
 from ..observers.gains import design_gamma, design_lambda
 from .checks import warn_substeps
-from .compiled_engine import advance
+from .compiled_engine import advance, advance_packed
 from .experiment import Config
 from .run import OK, RunResult, RunSetup
 from .scenarios import CHUNK, execute, result
@@ -125,8 +126,9 @@ def _advance_together(setups: list[RunSetup], workers: int | None) -> dict[int, 
     def work(setup: RunSetup) -> None:
         R = setup.run
         steps = R.params.steps
+        packed = pack(R)  # once: a chunk's call then passes its address
         while int(R.status[0]) < steps and R.status[1] == OK and not stop.is_set():
-            advance(R, min(int(R.status[0]) + CHUNK, steps))
+            advance_packed(packed, min(int(R.status[0]) + CHUNK, steps))
 
     start = time.perf_counter()
     completed = True

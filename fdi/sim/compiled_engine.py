@@ -4,25 +4,52 @@ controller, RK4 plant, metrics and recording) in one compiled loop, which releas
 
 A run is a ``fdi.sim.run.Run`` of plain arrays that the loop advances in place, a chunk of
 samples at a time (``advance``), so the caller can stop between chunks (Ctrl-C) and keep what is
-done. Runs in a batch share nothing writable and the arithmetic does not depend on the
-batch or the thread count, so a run inside a batch is bit for bit the run alone.
+done. Python hands the loop the run by the address of its value (``advance_at``,
+``fdi.core.record_address``): an entry that unboxed the run's 342 members cost a sixth of
+the first compile. Runs in a batch share nothing writable and the arithmetic does not
+depend on the batch or the thread count, so a run inside a batch is bit for bit the run
+alone.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from ..core.jit import kernel
+import numba
+
+from ..core.jit import kernel, subkernel
+from ..core.record_address import Packed, pack, record_at
 from ..model.rigid_body import difference, terms
 from ..world.plant import plant_step
 from .loop import control_step, sample_time
 from .run import NON_FINITE, SINGULAR_MASS, Run
 
-__all__ = ["advance"]
+__all__ = ["advance", "advance_at", "advance_packed"]
+
+
+def advance(R: Run, k_end: int) -> None:
+    """Run samples R.status[0] .. k_end - 1 of R, in place (``advance_run``)."""
+    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # the kernels in Python
+        advance_run(R, k_end)
+    else:
+        advance_packed(pack(R), k_end)
+
+
+def advance_packed(packed: Packed, k_end: int) -> None:
+    """``advance`` for a run packed once (``fdi.core.record_address.pack``), for a caller
+    that advances it many times."""
+    advance_at(packed.address, k_end, packed.type)
 
 
 @kernel
-def advance(R: Run, k_end: int) -> None:
+def advance_at(address: int, k_end: int, run_type: Any) -> None:
+    """``advance_run`` for the run whose value is at ``address``."""
+    advance_run(record_at(address, run_type), k_end)  # type: ignore[call-arg]  # numba's
+
+
+@subkernel
+def advance_run(R: Run, k_end: int) -> None:
     """Run samples status[0] .. k_end - 1 (or until the run fails or ends).
 
     Each sample is taken at the plant's state R.q, R.v: the measured velocity, the model

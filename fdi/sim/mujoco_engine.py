@@ -1,5 +1,5 @@
 """The MuJoCo engine: fdi's compiled samples (model terms, observers, controller: the
-compiled engine's ``fdi.sim.compiled_engine.advance``, one sample per call) in a Python
+compiled engine's ``fdi.sim.compiled_engine.advance_at``, one sample per call) in a Python
 loop against MuJoCo's integration of the arm (``fdi.world.mujoco_plant``), which also
 reads the wrist force.
 
@@ -16,9 +16,10 @@ import numpy as np
 
 from ..core.clock import time_of
 from ..core.jit import entry_point
+from ..core.record_address import pack
 from ..world.mujoco_model import model_agreement
 from ..world.mujoco_plant import MujocoPlant
-from .compiled_engine import advance
+from .compiled_engine import advance_at
 from .run import NON_FINITE, OK, Run, RunSetup
 
 __all__ = ["advance_mujoco", "mujoco_plant"]
@@ -60,9 +61,13 @@ def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
     plant's state as the run's (R.q, R.v mirror it after every period). MuJoCo's warnings
     go to fdi's log, once each, not to a MUJOCO_LOG.TXT in the working folder."""
     # the compiled engine's own loop, which takes one sample of a sensed run per call;
-    # through its entry point, as numba's dispatch types the run's record on every call
-    # (more than the step costs)
-    run_sample = entry_point(advance, R, 0)
+    # the run packed once, and through the loop's entry point, which skips numba's dispatch
+    packed = pack(R)
+    entry = entry_point(advance_at, packed.address, 0, packed.type)
+
+    def run_sample(k_end: int) -> None:
+        entry(packed.address, k_end, packed.type)
+
     time_at = entry_point(time_of, 0, R.params.dt, R.params.rate)
     with plant.acting() as said:
         try:
@@ -81,7 +86,7 @@ def _advance(R: Run, k_end: int, plant: MujocoPlant, run_sample: Any, time_at: A
         while k < k_end and k < steps:
             t = time_at(k, dt, rate)
             plant.sense(t, f_true)
-            run_sample(R, k + 1)  # sample k, and R.q_prev = R.q; sets status[0] = k + 1
+            run_sample(k + 1)  # sample k, and R.q_prev = R.q; sets status[0] = k + 1
             if status[1] != OK:
                 break
             k += 1
