@@ -204,18 +204,19 @@ def test_missing_config_exits_2(capsys):
 
 
 def test_interrupted_run_keeps_what_finished(tmp_path, monkeypatch):
-    real_advance = sim.advance
+    real_advance = sim.advance_packed
     calls = {"n": 0}
 
-    def interrupting(R, k_end):
+    def interrupting(packed, k_end):
         # the first two calls of a run are the compile trigger and its first chunk; the
         # second run (fault) is interrupted during its second chunk
         calls["n"] += 1
+        R = packed.record
         if R.params.faulty and int(R.status[0]) >= sim.CHUNK:
             raise KeyboardInterrupt
-        return real_advance(R, k_end)
+        return real_advance(packed, k_end)
 
-    monkeypatch.setattr(sim, "advance", interrupting)
+    monkeypatch.setattr(sim, "advance_packed", interrupting)
     out = tmp_path / "run"
     rc = cli.main(
         ["--robot", str(REAL), "--out", str(out), "--no-plots", "--set", "simulation.horizon=2.5"]

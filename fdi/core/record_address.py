@@ -27,6 +27,7 @@ from .signals import deferred_signals
 
 with deferred_signals():
     import numba
+    from numba._dispatcher import compute_fingerprint
     from numba.core import types
     from numba.core.registry import cpu_target
     from numba.extending import intrinsic
@@ -55,6 +56,22 @@ def record_at(typingctx: Any, address: Any, record_type: Any) -> Any:
         return builder.load(ptr)
 
     return ty(address, record_type), codegen
+
+
+# numba's fingerprint of a value (what its dispatcher types arguments by, in C) -> its
+# type: numba.typeof of a run takes 6.5 ms, the fingerprint 45 us (measured here)
+_types: dict[bytes, Any] = {}
+
+
+def _type_of(record: tuple[Any, ...]) -> Any:
+    try:
+        key = compute_fingerprint(record)
+    except (ValueError, TypeError):  # a value numba's fingerprint does not cover
+        return numba.typeof(record)
+    ty = _types.get(key)
+    if ty is None:
+        ty = _types[key] = numba.typeof(record)
+    return ty
 
 
 # each leaf of a record type, in order: (offset [bytes], its struct format, is an array)
@@ -109,7 +126,7 @@ def _leaves(value: Any, out: list[Any]) -> None:
 
 def pack(record: tuple[Any, ...]) -> Packed:
     """``record``'s value in numba's layout, for an entry that reads it by ``record_at``."""
-    ty = numba.typeof(record)
+    ty = _type_of(record)
     leaves, size = _plan(ty)
     values: list[Any] = []
     _leaves(record, values)

@@ -30,16 +30,16 @@ __all__ = ["advance", "advance_at", "advance_packed"]
 
 def advance(R: Run, k_end: int) -> None:
     """Run samples R.status[0] .. k_end - 1 of R, in place (``advance_run``)."""
-    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # the kernels in Python
-        advance_run(R, k_end)
-    else:
-        advance_packed(pack(R), k_end)
+    advance_packed(pack(R), k_end)
 
 
 def advance_packed(packed: Packed, k_end: int) -> None:
-    """``advance`` for a run packed once (``fdi.core.record_address.pack``), for a caller
-    that advances it many times."""
-    advance_at(packed.address, k_end, packed.type)
+    """``advance`` for a run packed once (``fdi.core.record_address.pack``, about 1 ms for
+    the paper's run), for a caller that advances it many times."""
+    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # the kernels in Python
+        advance_run(packed.record, k_end)
+    else:
+        advance_at(packed.address, k_end, packed.type)
 
 
 @kernel

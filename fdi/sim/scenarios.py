@@ -22,13 +22,14 @@ from ..core import series
 from ..core.bounds import onset_warning
 from ..core.errors import SimulationError
 from ..core.jit import compile_notice
+from ..core.record_address import pack
 from ..model.robot import Robot
 from ..observers.declarations import declaration_report
 from ..observers.momentum_params import MomentumOutcome, outcome, paper_outcome
 from ..observers.pi_params import DET_TIME, ObserverConfig
 from ..world.pinocchio_plant import Plant
 from .checks import failure, warn_substeps
-from .compiled_engine import advance
+from .compiled_engine import advance_packed
 from .experiment import Config
 from .metrics import Summary
 from .mujoco_engine import advance_mujoco, mujoco_plant
@@ -57,19 +58,20 @@ def execute(setup: RunSetup) -> bool:
     steps = R.params.steps
     plant = Plant(setup.plant_robot, R.plant) if setup.engine == "reference" else None
     mujoco = mujoco_plant(setup) if setup.engine == "mujoco" else None
-    if plant is None:
+    packed = pack(R) if plant is None else None  # once, for every chunk
+    if packed is not None:
         with compile_notice():  # compiles (or loads the cache) outside the timing
-            advance(R, int(R.status[0]))
+            advance_packed(packed, int(R.status[0]))
     start = time.perf_counter()
     try:
         while int(R.status[0]) < steps and R.status[1] == OK:
             k_end = min(int(R.status[0]) + CHUNK, steps)
             if mujoco is not None:
                 advance_mujoco(R, k_end, mujoco)
-            elif plant is None:
-                advance(R, k_end)
-            else:
+            elif plant is not None:
                 advance_reference(R, k_end, setup.robot, plant)
+            elif packed is not None:
+                advance_packed(packed, k_end)
     except KeyboardInterrupt:
         return False
     finally:
