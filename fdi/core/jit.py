@@ -61,7 +61,7 @@ __all__ = [
 
 log = logging.getLogger("fdi")
 # what the first run's compile cost on this 2-core machine (the paper's arm, cold cache)
-COMPILE_ESTIMATE = "about 1 min of CPU"
+COMPILE_ESTIMATE = "about half a minute of CPU"
 
 
 PACKAGE = Path(__file__).resolve().parents[1]  # the fdi package: core/ is one level down
