@@ -15,9 +15,8 @@ from pathlib import Path
 import mujoco
 
 import fdi
-from fdi.core.jit import entry_point
 from fdi.core.record_address import pack
-from fdi.sim.compiled_engine import advance_at
+from fdi.sim.compiled_engine import packed_entry
 from fdi.sim.mujoco_engine import mujoco_plant
 from fdi.sim.setup import build_run
 
@@ -40,12 +39,11 @@ def main() -> None:
     cfg = fdi.load_config(CONFIGS / f"{args.arm}.yaml", ["plant.engine=mujoco"])
     setup = build_run(cfg, "fault")
     R, plant = setup.run, mujoco_plant(setup)
-    packed = pack(R)  # as the MuJoCo engine does: packed once, then by its address
-    run = entry_point(advance_at, packed.address, 0, packed.type)  # one sample per call
+    run = packed_entry(pack(R))  # as the MuJoCo engine: one sample of a sensed run per call
 
     def one_sample(k: int) -> None:
         R.status[0] = k
-        run(packed.address, k + 1, packed.type)
+        run(k + 1)
 
     f, tau, dt = R.state.f_true, R.state.ctrl.tau, cfg.simulation.dt
     costs = {

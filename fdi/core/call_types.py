@@ -73,21 +73,15 @@ def remembered(get_call_type: Any) -> Any:
 
 def install() -> bool:
     """Install ``remembered`` once a process; False where this numba lacks the method."""
-    cls: Any = functions.BaseFunction
-    method = getattr(cls, "get_call_type", None)
-    if method is None:
+    if not hasattr(functions.BaseFunction, "get_call_type"):
         return False
-    if getattr(method, "__wrapped__", None) is None:
-        cls.get_call_type = remembered(method)
+    codegen.wrap_once(functions.BaseFunction, "get_call_type", remembered)
     return True
 
 
 def uninstall() -> None:
     """numba's own typing back (for benchmarks that compare against it)."""
-    cls: Any = functions.BaseFunction
-    original = getattr(cls.get_call_type, "__wrapped__", None)
-    if original is not None:
-        cls.get_call_type = original
+    codegen.unwrap(functions.BaseFunction, "get_call_type")
     _seen.clear()
 
 

@@ -37,7 +37,7 @@ with deferred_signals():
     from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
     from numba.core.llvm_bindings import llvm  # llvmlite's binding, as numba holds it
 
-__all__ = ["compiling", "inside"]
+__all__ = ["compiling", "inside", "unwrap", "wrap_once"]
 
 _state = threading.local()  # .stack: whether each fdi compile on this thread is inner
 
@@ -192,29 +192,37 @@ _USED = [
 ]
 
 
+def wrap_once(owner: Any, name: str, wrap: Any) -> Any:
+    """``owner.name`` (a numba class's method, or a module's function) replaced by
+    ``wrap(it)``, unless a wrapper is in already; the original, numba's own."""
+    function = getattr(owner, name)
+    original = getattr(function, "__wrapped__", None)
+    if original is None:
+        original = function
+        setattr(owner, name, wrap(function))
+    return original
+
+
+def unwrap(owner: Any, name: str) -> None:
+    """numba's own ``owner.name`` back, where ``wrap_once`` replaced it."""
+    original = getattr(getattr(owner, name), "__wrapped__", None)
+    if original is not None:
+        setattr(owner, name, original)
+
+
 def install() -> dict[str, Any]:
     """Install the wrappers once a process; numba's functions they wrap, by name."""
     if not all(hasattr(cls, name) for cls, name, _ in _WRAPPERS) or not all(
         hasattr(cls, name) for cls, name in _USED
     ):
         return {}
-    originals = {}
-    for cls, name, wrap in _WRAPPERS:
-        method = getattr(cls, name)
-        original = getattr(method, "__wrapped__", None)
-        if original is None:
-            original = method
-            setattr(cls, name, wrap(method))
-        originals[name] = original
-    return originals
+    return {name: wrap_once(cls, name, wrap) for cls, name, wrap in _WRAPPERS}
 
 
 def uninstall() -> None:
     """numba's own functions back (for benchmarks that compare against them)."""
     for cls, name, _ in _WRAPPERS:
-        original = getattr(getattr(cls, name), "__wrapped__", None)
-        if original is not None:
-            setattr(cls, name, original)
+        unwrap(cls, name)
 
 
 NUMBAS = install()

@@ -83,21 +83,15 @@ def _with_records_kept(find: Any) -> Any:
 
 def install() -> bool:
     """Install the wider rule once a process; False where this numba lacks the method."""
-    cls: Any = Lower
-    method = getattr(cls, "_find_singly_assigned_variable", None)
-    if method is None:
+    if not hasattr(Lower, "_find_singly_assigned_variable"):
         return False
-    if getattr(method, "__wrapped__", None) is None:
-        cls._find_singly_assigned_variable = _with_records_kept(method)
+    codegen.wrap_once(Lower, "_find_singly_assigned_variable", _with_records_kept)
     return True
 
 
 def uninstall() -> None:
     """numba's own rule back (for benchmarks that compare against it)."""
-    cls: Any = Lower
-    original = getattr(cls._find_singly_assigned_variable, "__wrapped__", None)
-    if original is not None:
-        cls._find_singly_assigned_variable = original
+    codegen.unwrap(Lower, "_find_singly_assigned_variable")
 
 
 INSTALLED = install()

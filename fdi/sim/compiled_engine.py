@@ -14,18 +14,20 @@ alone.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numba
 
-from ..core.jit import kernel, subkernel
+from ..core.jit import entry_point, kernel, subkernel
 from ..core.record_address import Packed, pack, record_at
 from ..model.rigid_body import difference, terms
 from ..world.plant import plant_step
 from .loop import control_step, sample_time
 from .run import NON_FINITE, SINGULAR_MASS, Run
 
-__all__ = ["advance", "advance_at", "advance_packed"]
+__all__ = ["advance", "advance_at", "advance_packed", "packed_entry"]
 
 
 def advance(R: Run, k_end: int) -> None:
@@ -42,9 +44,23 @@ def advance_packed(packed: Packed, k_end: int) -> None:
         advance_at(packed.address, k_end, packed.type)
 
 
+def packed_entry(packed: Packed) -> Callable[[int], None]:
+    """``advance_packed`` bound to ``packed``, through the loop's entry point, which skips
+    numba's dispatch: for a caller that advances a run one sample at a time."""
+    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
+        return partial(advance_packed, packed)
+    entry = entry_point(advance_at, packed.address, 0, packed.type)
+
+    def advance_to(k_end: int) -> None:
+        entry(packed.address, k_end, packed.type)
+
+    return advance_to
+
+
 @kernel
 def advance_at(address: int, k_end: int, run_type: Any) -> None:
-    """``advance_run`` for the run whose value is at ``address``."""
+    """``advance_run`` for the run whose value is at ``address``, which only ``pack``
+    gives: any other address is read as a run."""
     advance_run(record_at(address, run_type), k_end)  # type: ignore[call-arg]  # numba's
 
 

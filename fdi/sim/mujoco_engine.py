@@ -1,5 +1,5 @@
 """The MuJoCo engine: fdi's compiled samples (model terms, observers, controller: the
-compiled engine's ``fdi.sim.compiled_engine.advance_at``, one sample per call) in a Python
+compiled engine's loop, ``fdi.sim.compiled_engine.packed_entry``, one sample per call) in a Python
 loop against MuJoCo's integration of the arm (``fdi.world.mujoco_plant``), which also
 reads the wrist force.
 
@@ -19,7 +19,7 @@ from ..core.jit import entry_point
 from ..core.record_address import pack
 from ..world.mujoco_model import model_agreement
 from ..world.mujoco_plant import MujocoPlant
-from .compiled_engine import advance_at
+from .compiled_engine import packed_entry
 from .run import NON_FINITE, OK, Run, RunSetup
 
 __all__ = ["advance_mujoco", "mujoco_plant"]
@@ -60,13 +60,8 @@ def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
     """Run samples status[0] .. k_end - 1 of R (or until the run fails or ends) with the
     plant's state as the run's (R.q, R.v mirror it after every period). MuJoCo's warnings
     go to fdi's log, once each, not to a MUJOCO_LOG.TXT in the working folder."""
-    # the compiled engine's own loop, which takes one sample of a sensed run per call;
-    # the run packed once, and through the loop's entry point, which skips numba's dispatch
-    packed = pack(R)
-    entry = entry_point(advance_at, packed.address, 0, packed.type)
-
-    def run_sample(k_end: int) -> None:
-        entry(packed.address, k_end, packed.type)
+    # the compiled engine's own loop, which takes one sample of a sensed run per call
+    run_sample = packed_entry(pack(R))
 
     time_at = entry_point(time_of, 0, R.params.dt, R.params.rate)
     with plant.acting() as said:
