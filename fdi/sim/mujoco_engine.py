@@ -16,7 +16,7 @@ import numpy as np
 
 from ..core.clock import time_of
 from ..core.jit import entry_point
-from ..core.record_address import pack
+from ..core.record_address import Packed
 from ..world.mujoco_model import model_agreement
 from ..world.mujoco_plant import MujocoPlant
 from .compiled_engine import packed_entry
@@ -56,13 +56,13 @@ def describe_user_model(setup: RunSetup, plant: MujocoPlant) -> None:
     )
 
 
-def advance_mujoco(R: Run, k_end: int, plant: MujocoPlant) -> None:
-    """Run samples status[0] .. k_end - 1 of R (or until the run fails or ends) with the
-    plant's state as the run's (R.q, R.v mirror it after every period). MuJoCo's warnings
-    go to fdi's log, once each, not to a MUJOCO_LOG.TXT in the working folder."""
+def advance_mujoco(packed: Packed, k_end: int, plant: MujocoPlant) -> None:
+    """Run samples status[0] .. k_end - 1 of the packed run R (or until it fails or ends)
+    with the plant's state as the run's (R.q, R.v mirror it after every period). MuJoCo's
+    warnings go to fdi's log, once each, not to a MUJOCO_LOG.TXT in the working folder."""
+    R: Run = packed.record  # type: ignore[assignment]  # packed from a Run
     # the compiled engine's own loop, which takes one sample of a sensed run per call
-    run_sample = packed_entry(pack(R))
-
+    run_sample = packed_entry(packed)
     time_at = entry_point(time_of, 0, R.params.dt, R.params.rate)
     with plant.acting() as said:
         try:

@@ -66,11 +66,13 @@ def execute(setup: RunSetup) -> bool:
     try:
         while int(R.status[0]) < steps and R.status[1] == OK:
             k_end = min(int(R.status[0]) + CHUNK, steps)
-            if mujoco is not None:
-                advance_mujoco(R, k_end, mujoco)
-            elif plant is not None:
+            if plant is not None:
                 advance_reference(R, k_end, setup.robot, plant)
-            elif packed is not None:
+                continue
+            assert packed is not None  # every engine but the reference one packs the run
+            if mujoco is not None:
+                advance_mujoco(packed, k_end, mujoco)
+            else:
                 advance_packed(packed, k_end)
     except KeyboardInterrupt:
         return False
