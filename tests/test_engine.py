@@ -333,3 +333,46 @@ def test_a_kernel_called_from_kernels_is_compiled_without_its_python_entry(tmp_p
     # spread, in a later process: the twin's module loaded from the cache, and the
     # kernel's own machine code too
     assert said[1] == ["3.5", "0", "1", "True", "-0.5", "1", "1"]
+
+
+_CONSTANTS = """
+import numpy as np
+from fdi.core.jit import kernel, subkernel
+
+SECOND = 1
+
+
+@subkernel
+def scaled(a, i, double):
+    return a[i] * (2.0 if double else 1.0)
+
+
+@subkernel
+def pick(pair, k):
+    return pair[k]  # a tuple of mixed types: typed only for a constant k
+
+
+@kernel
+def total(a, i):
+    return scaled(a, 0, True) + scaled(a, SECOND, False) + scaled(a, i, i > 0)
+
+
+@kernel
+def mixed(x):
+    return pick((x, 3), 0) + pick((x, 3), 1)
+
+
+a = np.array([1.5, -0.25, 4.0])
+print(total(a, 2), mixed(0.5), len(scaled.overloads), len(pick.overloads))
+print(*(str(s) for s in scaled.overloads))
+"""
+
+
+def test_a_kernel_called_with_constants_is_compiled_once_for_their_types(tmp_path):
+    # numba would compile scaled three times (for 0 and True, SECOND and False, and the
+    # variables); the constants convert to one int64, bool signature. pick types only for
+    # a constant index, so it is compiled for each constant, as numba would.
+    (tmp_path / "constants.py").write_text(_CONSTANTS)
+    said = _said_by([str(tmp_path / "constants.py")], tmp_path)
+    assert said[:4] == [str(1.5 * 2.0 - 0.25 + 4.0 * 2.0), "3.5", "1", "2"]
+    assert " ".join(said[4:]) == "(Array(float64, 1, 'C', False, aligned=True), int64, bool)"

@@ -40,6 +40,7 @@ from .signals import deferred_signals
 # (PyErr_Print), before fdi's handler can make it one line: a signal waits for the import
 with deferred_signals():
     import numba
+    from numba.core import errors as numba_errors
     from numba.core import types
     from numba.core.caching import (
         CompileResultCacheImpl,
@@ -178,6 +179,26 @@ class _Kernel(CPUDispatcher):
     def compile(self, sig: Any) -> Any:
         with codegen.compiling(inner=isinstance(self, _KernelOnly)):
             return super().compile(sig)
+
+    def get_call_template(self, args: Any, kws: Any) -> Any:
+        """numba's call template for a call from another kernel, compiled for the
+        arguments' plain types.
+
+        numba compiles a callee once for each constant it is called with (an index, a
+        module constant, a literal bool): the paper's run compiled ``motion_inv`` four
+        times, ``_inertia_times`` and ``_mark`` three times, ``rnea`` and ``frame`` twice.
+        Compiled once for the plain types, the calls convert their constants; the callees
+        are inlined, and LLVM propagates the constants there (docs/engine.md, "The first
+        compile"). A callee that types only with a constant (a tuple of mixed types
+        indexed by it) is compiled for the constant, as numba would.
+        """
+        plain = tuple(types.unliteral(a) for a in args)
+        if plain == tuple(args):
+            return super().get_call_template(args, kws)
+        try:
+            return super().get_call_template(plain, {k: types.unliteral(v) for k, v in kws.items()})
+        except numba_errors.TypingError:
+            return super().get_call_template(args, kws)
 
 
 def kernel(func: Any) -> Any:
