@@ -1,6 +1,6 @@
 """fdi's changes to numba's lowering and LLVM passes, which act only inside fdi's compiles:
-records kept as values (fdi.core.record_values) and loops neither vectorised nor unrolled
-(fdi.core.codegen)."""
+records kept as values (fdi.core.record_values), loops neither vectorised nor unrolled and
+each function's own passes at -O1 (fdi.core.codegen)."""
 
 from __future__ import annotations
 
@@ -131,6 +131,25 @@ def test_loops_are_neither_vectorised_nor_unrolled_inside_fdis_compiles_only(ins
     assert pto.loop_vectorization is not inside
     assert pto.loop_unrolling is not inside
     assert pto.slp_vectorization is False
+
+
+@pytest.mark.parametrize("inside", [True, False])
+def test_each_functions_own_passes_run_at_o1_inside_fdis_compiles_only(inside):
+    from numba.core.registry import cpu_target
+
+    from fdi.core import codegen
+
+    numbas = cpu_target.target_context.codegen()
+    if inside:
+        with codegen.compiling(inner=True):
+            _, pb = numbas._function_pass_manager()
+    else:
+        _, pb = numbas._function_pass_manager()
+    assert pb._pto.speed_level == (1 if inside else 3)
+    # the module passes over everything a kernel links in stay numba's -O3
+    with codegen.compiling(inner=False):
+        _, module_pb = numbas._module_pass_manager()
+    assert module_pb._pto.speed_level == 3
 
 
 _ADDRESS = """

@@ -16,6 +16,9 @@ is slow twice over (docs/engine.md, "Why the kernels look the way they do"):
 - LLVM neither vectorises nor unrolls fdi's loops (``_loops_as_written``): they run over
   2 to 7 joints and 1 to 6 task axes, counts known only when the loop runs, and the copies
   of each loop those passes make cost compile time the step did not win back.
+- Each function's own passes, which tidy a kernel's module before its callers link it in,
+  run at -O1 (``_functions_lightly``): the module passes over the whole run, at numba's
+  -O3, optimise every kernel again once it is inlined.
 
 Each is a wrapper of a private method of numba's (checked on the pinned versions),
 installed once a process; where this numba lacks one, nothing is installed and only the
@@ -34,7 +37,7 @@ from .signals import deferred_signals
 
 with deferred_signals():
     from numba.core import codegen as numba_codegen
-    from numba.core.codegen import CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
+    from numba.core.codegen import CPUCodegen, CPUCodeLibrary, JITCodeLibrary, JITCPUCodegen
     from numba.core.llvm_bindings import llvm  # llvmlite's binding, as numba holds it
 
 __all__ = ["compiling", "inside", "unwrap", "wrap_once"]
@@ -176,6 +179,26 @@ def _loops_as_written(create_pass_builder: Any) -> Any:
     return create_pass_builder_for_fdi
 
 
+def _functions_lightly(function_pass_manager: Any) -> Any:
+    """numba's pass manager for each function of a new module, which inside fdi's compiles
+    runs LLVM's function simplification at -O1 rather than -O3.
+
+    Those passes tidy each kernel's module before its callers link it in; the module passes
+    over the whole run, at -O3, optimise every kernel again, inlined. Measured here, four
+    cold compiles of the paper's fault run each way, one after the other (docs/engine.md,
+    "The first compile"): 24.0 against 25.8 s of CPU (medians), the step no slower on the
+    paper's arm, Panda and UR5, and the results the same bit for bit.
+    """
+
+    def function_pass_manager_for_fdi(self: Any, **kwargs: Any) -> Any:
+        if _stack():
+            kwargs.setdefault("opt", 1)
+        return function_pass_manager(self, **kwargs)
+
+    function_pass_manager_for_fdi.__wrapped__ = function_pass_manager  # type: ignore[attr-defined]
+    return function_pass_manager_for_fdi
+
+
 _WRAPPERS = [
     (CPUCodeLibrary, "_optimize_final_module", _internal_callees),
     (CPUCodeLibrary, "_finalize_final_module", _machine_code_on_demand),
@@ -183,6 +206,7 @@ _WRAPPERS = [
     (CPUCodeLibrary, "serialize_using_object_code", _bitcode_when_pending),
     (JITCPUCodegen, "set_env", _env_when_placed),
     (numba_codegen, "create_pass_builder", _loops_as_written),
+    (CPUCodegen, "_function_pass_manager", _functions_lightly),
 ]
 # what the wrappers call besides the methods they wrap
 _USED = [
