@@ -4,8 +4,10 @@ numba's own (every linked kernel ``linkonce_odr``, every kernel called from kern
 a Python entry, its module optimised and made into machine code on its own, its typing
 and lowering numba's) and with fdi's (``fdi.core.codegen``: linked kernels internal, the
 inner twins of kernels called from kernels left to their callers, loops neither
-vectorised nor unrolled; ``fdi.core.call_types``; ``fdi.core.record_values``), each in a
-fresh cache folder and a process of its own, one after the other here.
+vectorised nor unrolled, each function's own passes at -O1; ``fdi.core.call_types``;
+``fdi.core.record_values``; ``fdi.core.array_access``; a kernel called with constants
+compiled once for their plain types), each in a fresh cache folder and a process of its
+own, one after the other here.
 
     python benchmarks/linkage.py [--arms reyes_kelly panda] [--repeat 6]
 
@@ -31,6 +33,7 @@ def measure(linkage: str, arms: list[str], repeat: int) -> dict[str, dict[str, o
     os.environ["FDI_CACHE_DIR"] = tempfile.mkdtemp(prefix=f"fdi-linkage-{linkage}-")
     from numba.core.registry import CPUDispatcher
 
+    import fdi.core.array_access as array_access
     import fdi.core.call_types as call_types
     import fdi.core.codegen as codegen
     import fdi.core.jit as jit
@@ -40,7 +43,9 @@ def measure(linkage: str, arms: list[str], repeat: int) -> dict[str, dict[str, o
         codegen.uninstall()
         call_types.uninstall()
         record_values.uninstall()
+        array_access.uninstall()
         jit._Kernel._numba_type_ = CPUDispatcher._numba_type_  # no inner twins
+        jit._Kernel.get_call_template = CPUDispatcher.get_call_template  # one per constant
     import fdi
     from fdi.sim.scenarios import execute
     from fdi.sim.setup import build_run

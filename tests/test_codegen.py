@@ -1,5 +1,6 @@
 """fdi's changes to numba's lowering and LLVM passes, which act only inside fdi's compiles:
-records kept as values (fdi.core.record_values), loops neither vectorised nor unrolled and
+records kept as values (fdi.core.record_values), one element of an array read and written
+straight from its value (fdi.core.array_access), loops neither vectorised nor unrolled and
 each function's own passes at -O1 (fdi.core.codegen)."""
 
 from __future__ import annotations
@@ -111,6 +112,78 @@ def test_records_are_kept_as_values_inside_fdis_compiles_only(tmp_path, monkeypa
     assert mod.dot_fdi(r, 3) == mod.dot_numba(r, 3) == 1.5 * 2.0 - 0.25 * 8.0 + 4.0 * 0.5
     assert "r" in kept[True]  # the record argument, used in the loop: no stack slot
     assert "r" not in kept[False]  # numba's own rule: used outside its block, a slot
+
+
+_ELEMENTS = """
+import numba
+import numpy as np
+
+from fdi.core.jit import kernel
+
+LAST = -1
+
+
+def access(v, m, c, n, out, i, j, u, small, flag):
+    out[0] = v[i] + v[LAST] + v[-2] + v[0]  # a variable, module and literal constants
+    out[1] = m[i, j] + m[-1, -1] + m[j, i]
+    out[2] = c[1, j, i] + c[-1, 0, -1]
+    out[3] = v[u] + m[u, np.uint64(1)]  # unsigned indices: no wrap
+    out[4] = v[small] + m[small, -small]  # int32 indices, one negative
+    t = (i, j)
+    out[5] = m[t]  # a tuple index
+    v[i] = 7  # an int stored into a float array, as numba casts it
+    v[-1] += 0.5
+    m[j, -1] = flag  # a bool stored
+    c[j, -1, i] *= -2.0
+    out[6] = v[i] + v[-1] + m[j, -1] + c[j, -1, i]
+    n[-1] = 9.75  # truncated, as numba stores a float into an int array
+    out[7] = n[2] + n[np.uint64(2)]
+    out[8] = c[0][1, 1]  # a view, then its element: the view left to numba
+    out[9] = v[1:3].sum()  # a slice: numba's
+
+
+access_fdi = kernel(access)
+access_numba = numba.njit(access)
+"""
+
+
+def test_one_element_is_read_and_written_as_numba_does_inside_fdis_compiles(tmp_path, monkeypatch):
+    from fdi.core import array_access
+
+    lean = []
+    pointer = array_access._element_pointer
+
+    def spy(context, builder, aryty, *args):
+        lean.append(aryty.ndim)
+        return pointer(context, builder, aryty, *args)
+
+    monkeypatch.setattr(array_access, "_element_pointer", spy)
+    (tmp_path / "elements.py").write_text(_ELEMENTS)
+    spec = importlib.util.spec_from_file_location("elements", tmp_path / "elements.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rng = np.random.default_rng(7)
+    arrays = [
+        rng.standard_normal(6),
+        rng.standard_normal((4, 5)),
+        rng.standard_normal((2, 3, 4)),
+        np.zeros(3, dtype=np.int64),
+        np.zeros(12),
+    ]
+    args = (2, 1, np.uint64(3), np.int32(1), True)
+    ours, theirs = [a.copy() for a in arrays], [a.copy() for a in arrays]
+    mod.access_fdi(*ours, *args)
+    count = len(lean)
+    mod.access_numba(*theirs, *args)
+    got, want = ours[-1], theirs[-1]
+    assert got.tobytes() == want.tobytes()  # the same to the bit, reads and writes
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(ours, theirs, strict=True))
+    assert got[7] == 18.0  # n[-1] = 9 twice
+    assert got[0] == arrays[0][2] + arrays[0][-1] + arrays[0][-2] + arrays[0][0]
+    # the lean path took the element accesses of fdi's compile (1-, 2- and 3-dimensional,
+    # the view's element included), and none of numba's own compile
+    assert count > 0 and set(lean) == {1, 2, 3}
+    assert len(lean) == count
 
 
 @pytest.mark.parametrize("inside", [True, False])

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from . import call_types, codegen, record_values  # noqa: F401  (installed on import)
+from . import array_access, call_types, codegen, record_values  # noqa: F401  (installed)
 from .errors import FdiError
 from .signals import deferred_signals
 
