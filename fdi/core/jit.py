@@ -13,8 +13,10 @@ twin, without a Python entry, and whole (once more) only where Python calls it;
 ``subkernel`` makes only the twin, for a kernel only kernels call (docs/engine.md, "The
 first compile"). While fdi compiles, numba's code generation is changed
 (``fdi.core.codegen``), its typing of builtin calls is remembered
-(``fdi.core.call_types``), and its lowering keeps records as values
-(``fdi.core.record_values``).
+(``fdi.core.call_types``), its lowering keeps records as values
+(``fdi.core.record_values``) and reads and writes one element of an array straight from
+the array's value (``fdi.core.array_access``); a kernel called from another kernel is
+compiled once for its arguments' plain types, not once per constant they pass.
 """
 
 from __future__ import annotations
@@ -193,10 +195,11 @@ class _Kernel(CPUDispatcher):
         indexed by it) is compiled for the constant, as numba would.
         """
         plain = tuple(types.unliteral(a) for a in args)
-        if plain == tuple(args):
+        plain_kws = {k: types.unliteral(v) for k, v in kws.items()}
+        if plain == tuple(args) and plain_kws == dict(kws):
             return super().get_call_template(args, kws)
         try:
-            return super().get_call_template(plain, {k: types.unliteral(v) for k, v in kws.items()})
+            return super().get_call_template(plain, plain_kws)
         except numba_errors.TypingError:
             return super().get_call_template(args, kws)
 
