@@ -376,3 +376,41 @@ def test_a_kernel_called_with_constants_is_compiled_once_for_their_types(tmp_pat
     said = _said_by([str(tmp_path / "constants.py")], tmp_path)
     assert said[:4] == [str(1.5 * 2.0 - 0.25 + 4.0 * 2.0), "3.5", "1", "2"]
     assert " ".join(said[4:]) == "(Array(float64, 1, 'C', False, aligned=True), int64, bool)"
+
+
+_UNCOMPILED = """
+import sys
+import numpy as np
+import fdi
+
+cfg = fdi.load_config(sys.argv[1], sys.argv[3:])
+r = fdi.simulate(cfg, "accommodated")
+assert r.summary.engine == "compiled"
+np.savez(sys.argv[2], **r.series)
+"""
+
+
+def test_the_compiled_engine_gives_its_python_sources_results(tmp_path):
+    # NUMBA_DISABLE_JIT, numba's debugging switch: the same kernels run as Python (the run
+    # unpacked, numpy's element reads and writes). Compiled, with fdi's changes to numba's
+    # typing, lowering and passes, they give the same series (here to the bit).
+    import subprocess
+    import sys
+
+    extra = ["simulation.horizon=0.12", "fault.onset=0.04"]
+    (tmp_path / "uncompiled.py").write_text(_UNCOMPILED)
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    path = tmp_path / "uncompiled.npz"
+    command = [sys.executable, str(tmp_path / "uncompiled.py")]
+    command += [str(CONFIGS / "reyes_kelly.yaml"), str(path), *extra]
+    subprocess.run(command, env=env, cwd=tmp_path, check=True, timeout=120)
+    python = np.load(path)
+    compiled = fdi.simulate(fdi.load_config(CONFIGS / "reyes_kelly.yaml", extra), "accommodated")
+    assert float(np.abs(compiled.series["w"][-1]).max()) > 0.0  # the estimate moved
+    for s in SERIES:
+        x, y = compiled.series[s.name], python[s.name]
+        if s.boolean:
+            np.testing.assert_array_equal(x, y, err_msg=s.name)
+        else:
+            scale = max(1.0, float(np.abs(y).max()))
+            assert_close(x, y, rtol=0, atol=1e-10 * scale, err_msg=s.name)
