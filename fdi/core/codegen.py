@@ -190,10 +190,10 @@ def _functions_lightly(function_pass_manager: Any) -> Any:
     paper's arm, Panda and UR5, and the results the same bit for bit.
     """
 
-    def function_pass_manager_for_fdi(self: Any, **kwargs: Any) -> Any:
+    def function_pass_manager_for_fdi(self: Any, *args: Any, **kwargs: Any) -> Any:
         if _stack():
             kwargs.setdefault("opt", 1)
-        return function_pass_manager(self, **kwargs)
+        return function_pass_manager(self, *args, **kwargs)
 
     function_pass_manager_for_fdi.__wrapped__ = function_pass_manager  # type: ignore[attr-defined]
     return function_pass_manager_for_fdi
