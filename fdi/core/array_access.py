@@ -43,7 +43,9 @@ def _index_types(idxty: Any) -> tuple[Any, ...]:
 def _one_element(context: Any, aryty: Any, idxty: Any) -> bool:
     """The access is to one element of a C-contiguous array, one integer per dimension
     (else it is left to numba)."""
-    if not isinstance(aryty, types.Array) or aryty.layout != "C" or aryty.ndim == 0:
+    # numba's own array type only: a subclass (an array inside a record, a numpy
+    # subclass) may have another data model
+    if type(aryty) is not types.Array or aryty.layout != "C" or aryty.ndim == 0:
         return False
     if context.enable_boundscheck:
         return False
