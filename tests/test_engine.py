@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+from collections.abc import Mapping
 
 import numpy as np
 import pytest
@@ -46,16 +47,20 @@ CASES += [
 ]
 
 
-def _same(a: fdi.RunResult, b: fdi.RunResult) -> None:
-    for key in ("detected", "detection_time", "isolated_axes", "false_alarms"):
-        assert getattr(a.summary, key) == getattr(b.summary, key), key
+def _same_series(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray]) -> None:
     for s in SERIES:
-        x, y = a.series[s.name], b.series[s.name]
+        x, y = a[s.name], b[s.name]
         if s.boolean:
             np.testing.assert_array_equal(x, y, err_msg=s.name)
         else:
             scale = max(1.0, float(np.abs(y).max()))
             assert_close(x, y, rtol=0, atol=1e-10 * scale, err_msg=s.name)
+
+
+def _same(a: fdi.RunResult, b: fdi.RunResult) -> None:
+    for key in ("detected", "detection_time", "isolated_axes", "false_alarms"):
+        assert getattr(a.summary, key) == getattr(b.summary, key), key
+    _same_series(a.series, b.series)
 
 
 @pytest.mark.parametrize(("name", "extra"), CASES, ids=lambda x: x if isinstance(x, str) else "")
@@ -407,10 +412,4 @@ def test_the_compiled_engine_gives_its_python_sources_results(tmp_path):
     python = np.load(path)
     compiled = fdi.simulate(fdi.load_config(CONFIGS / "reyes_kelly.yaml", extra), "accommodated")
     assert float(np.abs(compiled.series["w"][-1]).max()) > 0.0  # the estimate moved
-    for s in SERIES:
-        x, y = compiled.series[s.name], python[s.name]
-        if s.boolean:
-            np.testing.assert_array_equal(x, y, err_msg=s.name)
-        else:
-            scale = max(1.0, float(np.abs(y).max()))
-            assert_close(x, y, rtol=0, atol=1e-10 * scale, err_msg=s.name)
+    _same_series(compiled.series, python)
