@@ -89,12 +89,17 @@ def test_parses_into_its_class_and_refuses_foreign_keys(section, kind):
     assert type(parsed) is reg[kind] and parsed.kind == kind
     own = set(reg[kind].keys)
     foreign = sorted({k for cls in reg for k in cls.keys} - own)
-    if not foreign:
-        pytest.skip(f"no other {section} kind has a key {kind!r} lacks")
-    bad = {**data, foreign[0]: 1.0}
-    message = f"{section}.{foreign[0]}: not used by kind {kind!r}; its keys are: " + (
-        ", ".join(reg[kind].keys) or "none"
-    )
+    if foreign:
+        stray = foreign[0]
+        message = f"{section}.{stray}: not used by kind {kind!r}; its keys are: " + (
+            ", ".join(reg[kind].keys) or "none"
+        )
+    else:
+        # this kind has every key of its section, so a stray key is an unknown one
+        stray = "zzz"
+        valid = ", ".join(sorted({"kind", *own}))
+        message = f"{section}.{stray}: unknown key (valid keys: {valid})"
+    bad = {**data, stray: 1.0}
     with pytest.raises(fdi.ConfigError, match=re.escape(message)):
         reg.parse(Section(bad, section), DIMS)
 
