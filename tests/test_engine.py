@@ -8,6 +8,7 @@ they give identical alarms, detection times and isolation, and series within 1e-
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from collections.abc import Mapping
@@ -113,6 +114,29 @@ def test_a_first_call_that_compiles_says_so_and_one_that_loads_says_nothing(capl
     with compile_notice(after=5.0):
         pass  # a cache load: quicker than `after`
     assert caplog.records == []
+
+
+def test_a_live_loops_first_call_says_its_own_estimate(monkeypatch):
+    # a Diagnoser's or a controller's call compiles in seconds, not the run's half minute
+    import numba
+
+    from fdi.core import jit
+
+    said = []
+
+    @contextlib.contextmanager
+    def notice(after=2.0, estimate=jit.COMPILE_ESTIMATE):
+        said.append(estimate)
+        yield
+
+    monkeypatch.setattr(jit, "compile_notice", notice)
+    twice = numba.njit(lambda x: 2.0 * x)
+    assert jit.entry_point(twice, 1.5)(1.5) == 3.0
+    assert jit.entry_point(twice, 2.5)(2.5) == 5.0  # compiled already: no notice
+    # a whole run's loop, as packed_entry's, says the run's estimate
+    assert jit.entry_point(twice, 2, estimate=jit.COMPILE_ESTIMATE)(2) == 4.0
+    assert said == [jit.ENTRY_ESTIMATE, jit.COMPILE_ESTIMATE]
+    assert jit.ENTRY_ESTIMATE == "about ten seconds of CPU"
 
 
 def test_a_kernel_compiled_for_kernels_only_refuses_a_python_call():

@@ -63,8 +63,10 @@ __all__ = [
 ]
 
 log = logging.getLogger("fdi")
-# what the first run's compile cost on this 2-core machine (the paper's arm, cold cache)
+# what a first compile cost on this project's 2-core machine, cold cache: the paper's
+# run's loop 18-25 s, one live loop's call (a Diagnoser's, a controller's) 3-11 s
 COMPILE_ESTIMATE = "about half a minute of CPU"
+ENTRY_ESTIMATE = "about ten seconds of CPU"
 
 
 PACKAGE = Path(__file__).resolve().parents[1]  # the fdi package: core/ is one level down
@@ -256,7 +258,7 @@ def as_array(a: object, dtype: type = float) -> np.ndarray:
     return x if x.flags.writeable else x.copy()
 
 
-def entry_point(dispatcher: Any, *args: object) -> Any:
+def entry_point(dispatcher: Any, *args: object, estimate: str = ENTRY_ESTIMATE) -> Any:
     """The compiled function for the types of ``args``, to call without numba's dispatch.
 
     On every call, numba's dispatcher types each argument to pick the compiled version; for
@@ -265,26 +267,28 @@ def entry_point(dispatcher: Any, *args: object) -> Any:
     point (the paper's arm, measured here). The entry point unboxes its arguments without
     checking their types, so the caller must pass exactly the types of ``args`` every time
     (``as_array`` arrays, Python floats and bools). Without numba compilation (the
-    NUMBA_DISABLE_JIT debugging switch) this is the Python function itself.
+    NUMBA_DISABLE_JIT debugging switch) this is the Python function itself. A first call
+    that compiles says so (``compile_notice``, with ``estimate``: one live loop's call by
+    default, ``COMPILE_ESTIMATE`` for a whole run's loop).
     """
     overloads = getattr(dispatcher, "overloads", None)
     if overloads is None:
         return dispatcher
     sig = tuple(numba.typeof(a) for a in args)
     if sig not in overloads:
-        with compile_notice():
+        with compile_notice(estimate=estimate):
             dispatcher.compile(sig)
     return overloads[sig].entry_point
 
 
 @contextmanager
-def compile_notice(after: float = 2.0) -> Iterator[None]:
+def compile_notice(after: float = 2.0, estimate: str = COMPILE_ESTIMATE) -> Iterator[None]:
     """Say so when the block, a kernel's first call, compiles rather than loads the cache.
 
-    Loading takes a second or two, compiling a minute or more; so a block still running
-    after ``after`` seconds is compiling: one line on the "fdi" log then (what, once, about
-    how long), the elapsed seconds on a terminal's stderr while it goes on, and one line
-    with the time it took. A block that ends sooner says nothing.
+    Loading takes a second or two, compiling several seconds or more; so a block still
+    running after ``after`` seconds is compiling: one line on the "fdi" log then (what,
+    once, about how long: ``estimate``), the elapsed seconds on a terminal's stderr while it
+    goes on, and one line with the time it took. A block that ends sooner says nothing.
     """
     done = threading.Event()
     start = time.perf_counter()
@@ -297,7 +301,7 @@ def compile_notice(after: float = 2.0) -> Iterator[None]:
         log.warning(
             "fdi: compiling the engine for this machine, once per version of fdi and kind "
             "of run (%s; later runs load it in seconds) ...",
-            COMPILE_ESTIMATE,
+            estimate,
         )
         tty = sys.stderr.isatty()
         while not done.wait(1.0):

@@ -20,7 +20,7 @@ from typing import Any
 
 import numba
 
-from ..core.jit import entry_point, kernel, subkernel
+from ..core.jit import COMPILE_ESTIMATE, entry_point, kernel, subkernel
 from ..core.record_address import Packed, pack, record_at
 from ..model.rigid_body import difference, terms
 from ..world.plant import plant_step
@@ -49,7 +49,7 @@ def packed_entry(packed: Packed) -> Callable[[int], None]:
     numba's dispatch: for a caller that advances a run one sample at a time."""
     if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
         return partial(advance_packed, packed)
-    entry = entry_point(advance_at, packed.address, 0, packed.type)
+    entry = entry_point(advance_at, packed.address, 0, packed.type, estimate=COMPILE_ESTIMATE)
 
     def advance_to(k_end: int) -> None:
         entry(packed.address, k_end, packed.type)
