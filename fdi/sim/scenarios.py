@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -51,29 +52,33 @@ CHUNK = 2000  # samples per compiled call: Ctrl-C is seen between chunks (about 
 log = logging.getLogger("fdi")
 
 
+def _advancer(setup: RunSetup) -> Callable[[int], None]:
+    """What advances the setup's run to a sample on its engine, built once for every chunk:
+    the run packed once, and the compiled loop compiled (or loaded) here, outside the
+    run's timing."""
+    R = setup.run
+    if setup.engine == "reference":
+        plant = Plant(setup.plant_robot, R.plant)
+        return lambda k_end: advance_reference(R, k_end, setup.robot, plant)
+    mujoco = mujoco_plant(setup) if setup.engine == "mujoco" else None
+    packed = pack(R)
+    with compile_notice():
+        advance_packed(packed, int(R.status[0]))
+    if mujoco is not None:
+        return lambda k_end: advance_mujoco(packed, k_end, mujoco)
+    return partial(advance_packed, packed)
+
+
 def execute(setup: RunSetup) -> bool:
     """Advance the run to its end; False when a KeyboardInterrupt stopped it (what was done
     is kept). A non-finite state raises SimulationError."""
     R = setup.run
     steps = R.params.steps
-    plant = Plant(setup.plant_robot, R.plant) if setup.engine == "reference" else None
-    mujoco = mujoco_plant(setup) if setup.engine == "mujoco" else None
-    packed = pack(R) if plant is None else None  # once, for every chunk
-    if packed is not None:
-        with compile_notice():  # compiles (or loads the cache) outside the timing
-            advance_packed(packed, int(R.status[0]))
+    advance_to = _advancer(setup)
     start = time.perf_counter()
     try:
         while int(R.status[0]) < steps and R.status[1] == OK:
-            k_end = min(int(R.status[0]) + CHUNK, steps)
-            if plant is not None:
-                advance_reference(R, k_end, setup.robot, plant)
-                continue
-            assert packed is not None  # every engine but the reference one packs the run
-            if mujoco is not None:
-                advance_mujoco(packed, k_end, mujoco)
-            else:
-                advance_packed(packed, k_end)
+            advance_to(min(int(R.status[0]) + CHUNK, steps))
     except KeyboardInterrupt:
         return False
     finally:
