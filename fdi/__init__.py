@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     from .model.robot import Robot, Terms
     from .model.sensor import SensorConfig, SensorModel
     from .model.spec import RobotSpec, load_robot
+    from .observers.estimates import ContactEstimate, Estimate
     from .observers.gains import (
         design_gamma,
         design_lambda,
@@ -49,8 +50,8 @@ if TYPE_CHECKING:
         implied_time_constants,
     )
     from .observers.interface import Observer
-    from .observers.momentum_observer import ContactEstimate, ContactObserver
-    from .observers.pi_observer import Estimate, FaultObserver
+    from .observers.momentum_observer import ContactObserver
+    from .observers.pi_observer import FaultObserver
     from .observers.pi_params import ObserverConfig, StreamPolicy
     from .pipeline.diagnoser import Diagnoser, DiagnoserOutput
     from .sim.batch import simulate_batch, vary
@@ -72,7 +73,7 @@ _EXPORTS: dict[str, str] = {
     "Config": "sim.experiment",
     "ConfigError": "core.errors",
     "Contact": "world.contact",
-    "ContactEstimate": "observers.momentum_observer",
+    "ContactEstimate": "observers.estimates",
     "ContactObserver": "observers.momentum_observer",
     "Diagnoser": "pipeline.diagnoser",
     "DiagnoserOutput": "pipeline.diagnoser",
@@ -82,7 +83,7 @@ _EXPORTS: dict[str, str] = {
     "Diagnosis": "logs.diagnosis",
     "DiagnosisSetup": "config.diagnosis",
     "ENGINES": "sim.setup",
-    "Estimate": "observers.pi_observer",
+    "Estimate": "observers.estimates",
     "FaultObserver": "observers.pi_observer",
     "FdiError": "core.errors",
     "ImpedanceController": "control.impedance_controller",

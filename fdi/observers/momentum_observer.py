@@ -16,7 +16,7 @@ import logging
 import math
 import os
 from collections.abc import Sequence
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from ..model.spec import load_sections
 from ..model.terms_check import TermsCheck
 from .declarations import committed_count, declaration_report, new_warnings
 from .discrimination import SENSOR_FAULT
+from .estimates import ContactEstimate
 from .momentum_kernel import momentum_step
 from .momentum_params import (
     ALARM,
@@ -50,44 +51,9 @@ from .pi_config import observer_alone, observer_period
 from .pi_params import StreamPolicy
 from .samples import SampleIntake, plausible, sample_limits
 
-__all__ = ["ContactEstimate", "ContactObserver"]
+__all__ = ["ContactObserver"]
 
 log = logging.getLogger("fdi")
-
-
-class ContactEstimate(NamedTuple):
-    """The momentum observer at one sample.
-
-    t [s]; residual (n,) [N m]: external torque the sensor does not explain; bound (n,)
-    [N m]; ratio: max_i |residual_i| / ((1 + margin) bound_i + a jump's sampling error);
-    alarm: the ratio crossed 1 (latched) and alarm_time [s]; now: this sample's
-    diagnosis; held: the diagnosis held now (a change holds once it lasted ``hold``);
-    diagnosis, diagnosis_time: the first held and when it began; contact_link: the best
-    link of the last contact (``fdi.observers.momentum_params.outcome``); may_adapt: a
-    sensor fault explains this sample (an accepted jump of the reading explains the whole
-    residual), so a ``FaultObserver`` may learn from it; accommodate: a sensor fault was
-    confirmed (held), so its estimate may be subtracted;
-    valid: False for a skipped sample; gap: the period before it was longer than
-    ``stream.max_gap``, and the observer restarted its filters on it (keeping the
-    evidence and the diagnosis); sensor_ok: False once ``stream.invalid_limit`` samples
-    in a row were invalid, until ``acknowledge``."""
-
-    t: float
-    residual: np.ndarray
-    bound: np.ndarray
-    ratio: float
-    alarm: bool
-    alarm_time: float | None
-    now: str
-    held: str
-    diagnosis: str
-    diagnosis_time: float | None
-    contact_link: str | None
-    may_adapt: bool
-    accommodate: bool
-    valid: bool = True
-    gap: bool = False
-    sensor_ok: bool = True
 
 
 class ContactObserver:

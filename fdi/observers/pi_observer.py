@@ -13,13 +13,12 @@ and flagged, a run of them lowers the sensor-health flag), timestamps that do no
 from __future__ import annotations
 
 import copy
-import hashlib
 import logging
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -37,6 +36,7 @@ from .declarations import (
     new_declaration_state,
     new_warnings,
 )
+from .estimates import Estimate
 from .pi_config import observer_alone
 from .pi_kernel import NOT_FINITE, NOT_PD, observer_step, stream_step
 from .pi_params import (
@@ -58,40 +58,11 @@ from .pi_params import (
     resync_observer_state,
 )
 from .samples import SampleIntake, plausible, sample_limits
-from .saved_state import check_state, read_state
+from .saved_state import check_state, fingerprint, read_state
 
-__all__ = ["Estimate", "FaultObserver"]
+__all__ = ["FaultObserver"]
 
 log = logging.getLogger("fdi")
-
-
-class Estimate(NamedTuple):
-    """An observer's outputs at one sample.
-
-    t [s]; residual: ||e_x||; threshold: the detection threshold; dead_zone: epsilon(t) of
-    Eq. (18); alarm: latched; detection_time [s] or None; isolated (m,) bool: task axes
-    marked faulty; w (m,) [N]: the fault estimate; adapting: w moved this sample; valid:
-    False when the sample was not finite and was skipped (the state is untouched); gap:
-    the period before this sample was longer than ``stream.max_gap`` and the observer
-    re-synchronised on it; sensor_ok: False once ``stream.invalid_limit`` samples in a row
-    were invalid, until ``acknowledge``; at_limit: the sample was held for a joint at
-    or near its position limit (``observer.joint_limits``): no adaptation, no count
-    toward the alarm.
-    """
-
-    t: float
-    residual: float
-    threshold: float
-    dead_zone: float
-    alarm: bool
-    detection_time: float | None
-    isolated: np.ndarray  # (m,) bool
-    w: np.ndarray  # (m,) [N]
-    adapting: bool
-    valid: bool = True
-    gap: bool = False
-    sensor_ok: bool = True
-    at_limit: bool = False
 
 
 # the stream's own scalars in a saved state: (t_prev, t_seen, has_prev, invalid_run, sensor_ok)
@@ -263,13 +234,6 @@ class FaultObserver:
         new._new_buffers()
         return new
 
-    def _fingerprint(self) -> np.ndarray:
-        """What a saved state must match: the arm's sizes and name and every parameter."""
-        h = hashlib.sha256(f"{self.robot.name}|{self.nq}|{self.n}|{self.m}".encode())
-        for x in self.params:
-            h.update(np.asarray(x, dtype=float).tobytes())
-        return np.frombuffer(h.digest(), dtype=np.uint8).copy()
-
     def state_dict(self) -> dict[str, np.ndarray]:
         """The observer's whole state as named arrays (copies), for ``load_state_dict``
         after a controller restart; ``save_state`` writes it to a file."""
@@ -279,7 +243,7 @@ class FaultObserver:
             [self._t_prev, self._in.t_seen, self._has_prev, self._invalid_run, self._sensor_ok],
             dtype=float,
         )
-        out["fingerprint"] = self._fingerprint()
+        out["fingerprint"] = fingerprint(self.robot.name, (self.nq, self.n, self.m), self.params)
         return out
 
     def load_state_dict(self, saved: Mapping[str, np.ndarray]) -> None:

@@ -12,18 +12,28 @@ Loading never uses pickle.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
 
 from ..core.errors import FdiError
 
-__all__ = ["check_state", "read_state"]
+__all__ = ["check_state", "fingerprint", "read_state"]
 
 SLACK = 64 * 1024  # [bytes] the .npy headers and rounding, over the arrays' own bytes
+
+
+def fingerprint(name: str, sizes: tuple[int, ...], params: Iterable[object]) -> np.ndarray:
+    """What a saved state must match (32,) uint8: the arm's name and sizes and every
+    parameter of the observer, hashed."""
+    h = hashlib.sha256("|".join([name, *map(str, sizes)]).encode())
+    for x in params:
+        h.update(np.asarray(x, dtype=float).tobytes())
+    return np.frombuffer(h.digest(), dtype=np.uint8).copy()
 
 
 def read_state(path: str | os.PathLike[str], expected: Mapping[str, np.ndarray]) -> dict:
